@@ -1,0 +1,22 @@
+<!-- Franka hand from primitives, in ACRONYM's "panda" gripper frame: origin at the flange,
+     +z approach, fingers slide along ±x. Dimensions from ACRONYM's collision mesh and
+     franka_description (see docs/protocol.md). The scene generator replaces @NAME@ tokens.
+     Joint values are the opening of each finger (0 closed … 0.04 open); `ref` makes the
+     written geometry the open state. -->
+<body name="hand" pos="@HAND_POS@" quat="@HAND_QUAT@" gravcomp="1">
+  <freejoint name="hand_free"/>
+  <inertial pos="0 0 0.03" mass="0.73" diaginertia="0.0025 0.0022 0.0012"/>
+  <geom name="palm" class="hand" type="box" pos="0 0 0.0163" size="0.1004 0.0316 0.0422"/>
+  <geom name="palm_bar" class="hand" type="box" pos="0 0 0.0622" size="0.1 0.0175 0.0038"/>
+  <site name="tcp" pos="0 0 0.1034" size="0.003"/>
+  <body name="finger_left" gravcomp="1">
+    <joint name="finger_left" type="slide" axis="1 0 0" ref="0.04" range="0 0.04" damping="@FINGER_DAMPING@"/>
+    <inertial pos="0.0526 0 0.0891" mass="0.015" diaginertia="2.3e-6 2.3e-6 1.0e-6"/>
+    <geom name="finger_left" class="finger" type="box" pos="0.0526 0 0.0891" size="0.0126 0.0105 0.0231"/>
+  </body>
+  <body name="finger_right" gravcomp="1">
+    <joint name="finger_right" type="slide" axis="-1 0 0" ref="0.04" range="0 0.04" damping="@FINGER_DAMPING@"/>
+    <inertial pos="-0.0526 0 0.0891" mass="0.015" diaginertia="2.3e-6 2.3e-6 1.0e-6"/>
+    <geom name="finger_right" class="finger" type="box" pos="-0.0526 0 0.0891" size="0.0126 0.0105 0.0231"/>
+  </body>
+</body>

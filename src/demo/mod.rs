@@ -1,0 +1,1 @@
+//! The bundled default data set (see `mjgrasp demo`).

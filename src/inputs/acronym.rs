@@ -1,0 +1,202 @@
+//! ACRONYM grasp files (`grasps/<Class>_<id>_<scale>.h5`): object description, grasp poses and the
+//! FleX labels, read with hdf5-pure. Extra keys are tolerated; missing required ones are errors
+//! that name the file and the key.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use hdf5_pure::File;
+use nalgebra::Matrix3;
+
+use crate::geometry::pose::{Pose, RowMajor, poses_from_rows};
+
+/// Mass properties of the object in the scaled mesh frame (inertia about the COM, mesh axes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MassProperties {
+    pub mass: f64,
+    pub com: [f64; 3],
+    pub inertia: Matrix3<f64>,
+}
+
+/// Everything an ACRONYM h5 file says about one object and its grasps.
+#[derive(Debug, Clone)]
+pub struct AcronymObject {
+    /// File stem, e.g. `Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903`.
+    pub name: String,
+    /// Class prefix of the file name (`Mug`).
+    pub class: String,
+    pub h5_path: PathBuf,
+    /// `object/file`, resolved against the dataset root.
+    pub mesh_path: PathBuf,
+    pub scale: f64,
+    pub friction: f64,
+    /// From `object/mass|com|inertia`; `None` when the file has none (computed from the mesh then).
+    pub mass_properties: Option<MassProperties>,
+    pub grasps: Vec<Pose>,
+    /// `grasps/qualities/flex/object_in_gripper`, when present.
+    pub labels: Option<Vec<bool>>,
+}
+
+impl AcronymObject {
+    /// Reads `h5_path`; `object/file` is resolved against `dataset_root`.
+    pub fn read(h5_path: &Path, dataset_root: &Path) -> Result<Self> {
+        let file = open_h5(h5_path)?;
+        let ctx = |key: &str| format!("{}: {key}", h5_path.display());
+        let name = h5_path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .ok_or_else(|| anyhow!("{}: file name is not UTF-8", h5_path.display()))?
+            .to_string();
+        let class = name.split('_').next().unwrap_or(&name).to_string();
+        let mesh_rel = read_string(&file, "object/file").with_context(|| ctx("object/file"))?;
+        let mesh_path = dataset_root.join(&mesh_rel);
+        let scale = read_scalar(&file, "object/scale").with_context(|| ctx("object/scale"))?;
+        if !(scale.is_finite() && scale > 0.0) {
+            bail!("{}: object/scale is {scale}, expected a positive number", h5_path.display());
+        }
+        let friction = if has(&file, "object/friction") {
+            read_scalar(&file, "object/friction").with_context(|| ctx("object/friction"))?
+        } else {
+            1.0
+        };
+        let mass_properties = read_mass_properties(&file).with_context(|| ctx("object/mass|com|inertia"))?;
+        let (rows, shape) = read_f64(&file, "grasps/transforms").with_context(|| ctx("grasps/transforms"))?;
+        let grasps = poses_from_rows(&rows, &shape).with_context(|| ctx("grasps/transforms"))?;
+        let labels = if has(&file, "grasps/qualities/flex/object_in_gripper") {
+            let labels = read_labels(&file).with_context(|| ctx("grasps/qualities/flex/object_in_gripper"))?;
+            if labels.len() != grasps.len() {
+                bail!(
+                    "{}: grasps/qualities/flex/object_in_gripper has {} entries for {} grasps",
+                    h5_path.display(),
+                    labels.len(),
+                    grasps.len()
+                );
+            }
+            Some(labels)
+        } else {
+            None
+        };
+        Ok(Self {
+            name,
+            class,
+            h5_path: h5_path.to_path_buf(),
+            mesh_path,
+            scale,
+            friction,
+            mass_properties,
+            grasps,
+            labels,
+        })
+    }
+}
+
+/// What [`write_acronym_h5`] stores: the keys of an ACRONYM file mjgrasp itself produces.
+pub struct AcronymFileContents<'a> {
+    pub mesh_file: &'a str,
+    pub scale: f64,
+    pub mass_properties: &'a MassProperties,
+    pub volume: f64,
+    pub density: f64,
+    pub friction: f64,
+    pub grasps: &'a [Pose],
+    pub labels: Option<&'a [bool]>,
+}
+
+/// Writes an ACRONYM-layout h5 file (the bundled demo objects use it).
+pub fn write_acronym_h5(path: &Path, contents: &AcronymFileContents) -> Result<()> {
+    let mut builder = hdf5_pure::FileBuilder::new();
+    let mp = contents.mass_properties;
+    builder.create_dataset("object/file").with_vlen_strings(&[contents.mesh_file]).with_shape(&[]);
+    builder.create_dataset("object/scale").with_f64_data(&[contents.scale]).with_shape(&[]);
+    builder.create_dataset("object/mass").with_f64_data(&[mp.mass]).with_shape(&[]);
+    builder.create_dataset("object/com").with_f64_data(&mp.com).with_shape(&[3]);
+    let inertia: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |c| mp.inertia[(r, c)])).collect();
+    builder.create_dataset("object/inertia").with_f64_data(&inertia).with_shape(&[3, 3]);
+    builder.create_dataset("object/volume").with_f64_data(&[contents.volume]).with_shape(&[]);
+    builder.create_dataset("object/density").with_f64_data(&[contents.density]).with_shape(&[]);
+    builder.create_dataset("object/friction").with_f64_data(&[contents.friction]).with_shape(&[]);
+    builder.create_dataset("gripper/type").with_vlen_strings(&["panda"]).with_shape(&[]);
+    builder.create_dataset("gripper/configuration").with_f64_data(&[0.04]).with_shape(&[1]);
+    let rows: Vec<f64> = contents.grasps.iter().flat_map(|p| p.to_row_major()).collect();
+    let n = contents.grasps.len() as u64;
+    builder.create_dataset("grasps/transforms").with_f64_data(&rows).with_shape(&[n, 4, 4]);
+    if let Some(labels) = contents.labels {
+        let values: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
+        builder
+            .create_dataset("grasps/qualities/flex/object_in_gripper")
+            .with_i64_data(&values)
+            .with_shape(&[n]);
+    }
+    builder.write(path).map_err(|e| anyhow!("{}: cannot write HDF5: {e}", path.display()))
+}
+
+fn open_h5(path: &Path) -> Result<File> {
+    if !path.is_file() {
+        bail!("{}: no such file", path.display());
+    }
+    File::open(path).map_err(|e| anyhow!("{}: not a readable HDF5 file: {e}", path.display()))
+}
+
+fn has(file: &File, key: &str) -> bool {
+    file.dataset(key).is_ok()
+}
+
+fn dataset(file: &File, key: &str) -> Result<hdf5_pure::Dataset> {
+    file.dataset(key).map_err(|e| anyhow!("missing or unreadable dataset: {e}"))
+}
+
+/// Reads a numeric dataset as f64 with its shape.
+pub(crate) fn read_f64(file: &File, key: &str) -> Result<(Vec<f64>, Vec<usize>)> {
+    let ds = dataset(file, key)?;
+    let shape: Vec<usize> = ds.shape().map_err(|e| anyhow!("{e}"))?.iter().map(|&d| d as usize).collect();
+    let values = ds.read_f64().map_err(|e| anyhow!("not a float dataset: {e}"))?;
+    Ok((values, shape))
+}
+
+fn read_scalar(file: &File, key: &str) -> Result<f64> {
+    let (values, _) = read_f64(file, key)?;
+    match values.as_slice() {
+        [v] => Ok(*v),
+        _ => bail!("expected one number, found {}", values.len()),
+    }
+}
+
+fn read_string(file: &File, key: &str) -> Result<String> {
+    let ds = dataset(file, key)?;
+    let strings = ds.read_string().map_err(|e| anyhow!("not a string dataset: {e}"))?;
+    strings.into_iter().next().ok_or_else(|| anyhow!("empty string dataset"))
+}
+
+fn read_labels(file: &File) -> Result<Vec<bool>> {
+    let ds = dataset(file, "grasps/qualities/flex/object_in_gripper")?;
+    let values = ds.read_i64().map_err(|e| anyhow!("not an integer dataset: {e}"))?;
+    values
+        .iter()
+        .map(|&v| match v {
+            0 => Ok(false),
+            1 => Ok(true),
+            other => bail!("label {other} is neither 0 nor 1"),
+        })
+        .collect()
+}
+
+fn read_mass_properties(file: &File) -> Result<Option<MassProperties>> {
+    let keys = ["object/mass", "object/com", "object/inertia"];
+    if !keys.iter().all(|k| has(file, k)) {
+        return Ok(None);
+    }
+    let mass = read_scalar(file, "object/mass")?;
+    let (com, _) = read_f64(file, "object/com")?;
+    let (inertia, _) = read_f64(file, "object/inertia")?;
+    if com.len() != 3 || inertia.len() != 9 {
+        bail!("object/com must hold 3 numbers and object/inertia 9");
+    }
+    if !(mass.is_finite() && mass > 0.0) || com.iter().chain(&inertia).any(|v| !v.is_finite()) {
+        bail!("mass {mass}, com or inertia is not a finite positive value");
+    }
+    Ok(Some(MassProperties {
+        mass,
+        com: [com[0], com[1], com[2]],
+        inertia: Matrix3::from_row_slice(&inertia),
+    }))
+}

@@ -1,0 +1,5 @@
+//! Inputs: ACRONYM object files, meshes and generated grasp sets.
+
+pub mod acronym;
+pub mod grasp_file;
+pub mod mesh;

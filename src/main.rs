@@ -1,0 +1,145 @@
+//! The `mjgrasp` command line: a thin layer over the library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, anyhow};
+use clap::{Parser, Subcommand};
+
+use mjgrasp::batch::{EvalOptions, dataset_objects, evaluate};
+use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
+use mjgrasp::sim::protocol::{PRESETS, Protocol};
+
+#[derive(Parser)]
+#[command(name = "mjgrasp", version, about = "Deterministic MuJoCo evaluator for parallel-jaw grasps on ACRONYM objects")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate grasps and write per-grasp records (grasps.jsonl) and a summary (summary.json).
+    Eval(EvalArgs),
+    /// Write a self-contained MJCF of one trial, to open in MuJoCo's viewer.
+    Scene(SceneArgs),
+    /// Print a protocol's parameters as JSON.
+    Protocol {
+        #[arg(value_parser = PRESETS)]
+        name: String,
+    },
+}
+
+#[derive(clap::Args)]
+struct EvalArgs {
+    /// ACRONYM dataset root (holds grasps/ and meshes/).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Protocol preset.
+    #[arg(long, default_value = "lift", value_parser = PRESETS)]
+    protocol: String,
+    /// Worker threads (results do not depend on it).
+    #[arg(long, default_value_t = default_threads())]
+    threads: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder; an unfinished run in it is resumed.
+    #[arg(long)]
+    out: PathBuf,
+    /// Evaluate this generated grasp set (.npy, .npz, .json, .h5) for the one named object.
+    #[arg(long)]
+    grasps: Option<PathBuf>,
+    /// Evaluate at most N grasps per object (a seeded random subset).
+    #[arg(long, value_name = "N")]
+    sample: Option<usize>,
+    /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
+    #[arg(long)]
+    cache: Option<PathBuf>,
+    /// No per-object progress lines.
+    #[arg(long)]
+    quiet: bool,
+    /// ACRONYM files to evaluate [default: all grasps/*.h5 under --dataset].
+    objects: Vec<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct SceneArgs {
+    /// ACRONYM h5 file of the object.
+    object: PathBuf,
+    /// Dataset root that `object/file` is relative to [default: the h5's grandparent folder].
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Row of the grasp to place the hand at.
+    #[arg(long, default_value_t = 0)]
+    grasp: usize,
+    #[arg(long, default_value = "lift", value_parser = PRESETS)]
+    protocol: String,
+    /// Output folder for scene.xml and the object's mesh.
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long)]
+    cache: Option<PathBuf>,
+}
+
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn protocol(name: &str) -> Result<Protocol> {
+    Protocol::preset(name).ok_or_else(|| anyhow!("unknown protocol {name}"))
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Eval(args) => {
+            let objects = if args.objects.is_empty() { dataset_objects(&args.dataset)? } else { args.objects };
+            let options = EvalOptions {
+                dataset_root: args.dataset,
+                objects,
+                grasps_file: args.grasps,
+                protocol: protocol(&args.protocol)?,
+                threads: args.threads.max(1),
+                seed: args.seed,
+                sample: args.sample,
+                out_dir: args.out,
+                cache_dir: args.cache.or_else(default_cache_dir),
+                decomposition: DecompositionParams::default(),
+                quiet: args.quiet,
+            };
+            let summary = evaluate(&options)?;
+            print!("{}", summary.human());
+            println!("results: {}", options.out_dir.display());
+            Ok(())
+        }
+        Command::Scene(args) => {
+            let dataset = match args.dataset {
+                Some(d) => d,
+                None => args.object.parent().and_then(|p| p.parent()).map(PathBuf::from).context("cannot infer --dataset")?,
+            };
+            let written = mjgrasp::scene::export::export_scene(
+                &args.object,
+                &dataset,
+                args.grasp,
+                &protocol(&args.protocol)?,
+                &args.out,
+                args.cache.or_else(default_cache_dir).as_deref(),
+            )?;
+            println!("{}", written.display());
+            Ok(())
+        }
+        Command::Protocol { name } => {
+            println!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("mjgrasp: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

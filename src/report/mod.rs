@@ -1,0 +1,6 @@
+//! Reports: per-grasp records (JSONL), run summaries (JSON) and agreement with labels.
+
+pub mod agreement;
+pub mod jsonl;
+pub mod record;
+pub mod summary;

@@ -1,0 +1,74 @@
+//! The per-grasp record (one JSON line each), schema `mjgrasp.grasp/1` (docs/schema.md).
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::trial::{Measurements, TrialOutcome};
+
+pub const GRASP_SCHEMA: &str = "mjgrasp.grasp/1";
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspRecord {
+    pub schema: String,
+    pub object: String,
+    pub class: String,
+    /// Row of the grasp in its input file.
+    pub grasp_index: usize,
+    pub success: bool,
+    /// Where it failed (see [`crate::sim::trial::Failure`]); null on success.
+    pub failed_stage: Option<String>,
+    pub reason: Option<String>,
+    /// The dataset label (FleX `object_in_gripper`), when the input has one.
+    pub label: Option<bool>,
+    /// Generator confidence, when the grasp file has one.
+    pub score: Option<f64>,
+    pub measurements: Measurements,
+    pub steps: u64,
+    pub protocol: String,
+    pub protocol_version: u32,
+    pub seed: u64,
+    pub mjgrasp_version: String,
+    pub mujoco_version: String,
+}
+
+/// Identifies a record for resuming and comparing.
+pub type RecordKey = (String, usize);
+
+impl GraspRecord {
+    pub fn key(&self) -> RecordKey {
+        (self.object.clone(), self.grasp_index)
+    }
+
+    pub fn from_outcome(outcome: TrialOutcome, context: &RecordContext, grasp_index: usize, label: Option<bool>, score: Option<f64>) -> Self {
+        let (failed_stage, reason) = match outcome.failure {
+            Some(f) => (Some(f.stage), Some(f.reason)),
+            None => (None, None),
+        };
+        GraspRecord {
+            schema: GRASP_SCHEMA.into(),
+            object: context.object.clone(),
+            class: context.class.clone(),
+            grasp_index,
+            success: outcome.success,
+            failed_stage,
+            reason,
+            label,
+            score,
+            measurements: outcome.measurements,
+            steps: outcome.steps,
+            protocol: context.protocol.clone(),
+            protocol_version: context.protocol_version,
+            seed: context.seed,
+            mjgrasp_version: crate::VERSION.into(),
+            mujoco_version: crate::MUJOCO_VERSION.into(),
+        }
+    }
+}
+
+/// What every record of one object shares.
+pub struct RecordContext {
+    pub object: String,
+    pub class: String,
+    pub protocol: String,
+    pub protocol_version: u32,
+    pub seed: u64,
+}

@@ -1,0 +1,127 @@
+//! MJCF scene generation: the primitive Franka hand of `mjcf/franka_hand.xml`, a mocap target it
+//! is welded to, and the object as a free body made of its convex hulls.
+//!
+//! World frame = the object's scaled mesh frame at the start of a trial, so grasp poses from
+//! ACRONYM files are hand poses in world coordinates unchanged. The model's gravity is zero: the
+//! hand and fingers are gravity-compensated anyway, and protocols that want gravity apply m·g at
+//! the object's COM through `xfrc_applied`, which keeps one compiled model valid for every stage.
+
+pub mod export;
+pub mod names;
+
+use std::fmt::Write;
+
+use crate::geometry::decomposition::Decomposition;
+use crate::geometry::pose::{Pose, mj_quat};
+use crate::inputs::acronym::MassProperties;
+use crate::sim::physics::Physics;
+
+const HAND_TEMPLATE: &str = include_str!("../../mjcf/franka_hand.xml");
+
+/// The object as the simulator sees it.
+pub struct ObjectModel<'a> {
+    pub name: &'a str,
+    pub hulls: &'a Decomposition,
+    pub mass: &'a MassProperties,
+    pub friction: f64,
+    /// A visual mesh file to reference (exported scenes only); it never collides.
+    pub visual_mesh_file: Option<&'a str>,
+}
+
+/// Writes the MJCF of one scene. `hand_pose` is where the hand (and its mocap target) start.
+pub fn scene_xml(object: &ObjectModel, physics: &Physics, hand_pose: &Pose) -> String {
+    let mut xml = String::new();
+    let p = physics;
+    let pos = hand_pose.translation.vector;
+    let pos = format!("{} {} {}", pos.x, pos.y, pos.z);
+    let quat = mj_quat(&hand_pose.rotation).map(|v| v.to_string()).join(" ");
+    let friction = format!("{} {} {}", object.friction, p.torsional_friction, p.rolling_friction);
+    let contact = format!(
+        "solref=\"{} {}\" solimp=\"{} {} {}\" condim=\"{}\" friction=\"{friction}\"",
+        p.solref[0], p.solref[1], p.solimp[0], p.solimp[1], p.solimp[2], p.condim
+    );
+    let _ = write!(
+        xml,
+        r#"<mujoco model="mjgrasp {name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{dt}" integrator="implicitfast" cone="{cone}" gravity="0 0 0" impratio="{impratio}"/>
+  <default>
+    <geom {contact}/>
+    <joint solreflimit="{sr0} {sr1}" solimplimit="{si0} {si1} {si2}"/>
+    <default class="hand"><geom contype="2" conaffinity="1" rgba="0.85 0.85 0.9 1"/></default>
+    <default class="finger"><geom contype="2" conaffinity="1" rgba="0.25 0.25 0.3 1"/></default>
+    <default class="object"><geom type="mesh" contype="1" conaffinity="2" rgba="0.8 0.5 0.2 1"/></default>
+  </default>
+  <asset>
+"#,
+        name = object.name,
+        dt = p.timestep,
+        cone = p.cone.mjcf(),
+        impratio = p.impratio,
+        sr0 = p.solref[0],
+        sr1 = p.solref[1],
+        si0 = p.solimp[0],
+        si1 = p.solimp[1],
+        si2 = p.solimp[2],
+    );
+    for (i, hull) in object.hulls.hulls.iter().enumerate() {
+        let vertices: Vec<String> = hull.iter().map(|v| format!("{} {} {}", v[0], v[1], v[2])).collect();
+        let _ = writeln!(xml, r#"    <mesh name="hull{i}" inertia="shell" vertex="{}"/>"#, vertices.join("  "));
+    }
+    if let Some(file) = object.visual_mesh_file {
+        let _ = writeln!(xml, r#"    <mesh name="visual" file="{file}" inertia="shell"/>"#);
+    }
+    let _ = writeln!(xml, "  </asset>\n  <worldbody>");
+    let _ = writeln!(xml, r#"    <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>"#);
+    let _ = writeln!(xml, r#"    <body name="{}" mocap="true" pos="{pos}" quat="{quat}"/>"#, names::TARGET);
+    let hand = HAND_TEMPLATE
+        .split_once("-->")
+        .map_or(HAND_TEMPLATE, |(_, body)| body)
+        .replace("@HAND_POS@", &pos)
+        .replace("@HAND_QUAT@", &quat)
+        .replace("@FINGER_DAMPING@", &p.finger_damping.to_string());
+    for line in hand.trim().lines() {
+        let _ = writeln!(xml, "    {line}");
+    }
+    write_object_body(&mut xml, object);
+    let _ = write!(
+        xml,
+        r#"  </worldbody>
+  <equality>
+    <weld name="hand_to_target" body1="{target}" body2="hand" relpose="0 0 0 1 0 0 0" solref="{w0} {w1}"/>
+  </equality>
+  <actuator>
+    <motor name="finger_left" joint="finger_left" ctrlrange="-{fmax} {fmax}"/>
+    <motor name="finger_right" joint="finger_right" ctrlrange="-{fmax} {fmax}"/>
+  </actuator>
+</mujoco>
+"#,
+        target = names::TARGET,
+        w0 = p.weld_solref[0],
+        w1 = p.weld_solref[1],
+        fmax = p.max_finger_force,
+    );
+    xml
+}
+
+fn write_object_body(xml: &mut String, object: &ObjectModel) {
+    let m = object.mass;
+    let i = &m.inertia;
+    let _ = writeln!(xml, r#"    <body name="{}">"#, names::OBJECT);
+    let _ = writeln!(xml, r#"      <freejoint name="object_free"/>"#);
+    let _ = writeln!(
+        xml,
+        r#"      <inertial pos="{} {} {}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
+        m.com[0], m.com[1], m.com[2], m.mass, i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]
+    );
+    for k in 0..object.hulls.hulls.len() {
+        let _ = writeln!(xml, r#"      <geom name="hull{k}" class="object" mesh="hull{k}"/>"#);
+    }
+    if object.visual_mesh_file.is_some() {
+        let _ = writeln!(
+            xml,
+            r#"      <geom name="visual" type="mesh" mesh="visual" contype="0" conaffinity="0" group="2" rgba="0.9 0.9 0.9 0.4"/>"#
+        );
+    }
+    let _ = writeln!(xml, "    </body>");
+}

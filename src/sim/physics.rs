@@ -1,0 +1,41 @@
+//! MuJoCo settings of a protocol: everything the compiled model depends on, in one struct.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Cone {
+    Pyramidal,
+    Elliptic,
+}
+
+impl Cone {
+    pub fn mjcf(self) -> &'static str {
+        match self {
+            Cone::Pyramidal => "pyramidal",
+            Cone::Elliptic => "elliptic",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Physics {
+    /// Integration step, s.
+    pub timestep: f64,
+    pub cone: Cone,
+    /// Contact dimensionality: 3 = sliding friction, 4 = plus torsional (soft finger).
+    pub condim: u32,
+    /// Contact and joint-limit softness (MuJoCo solref: time constant ≥ 2·timestep, damping ratio).
+    pub solref: [f64; 2],
+    pub solimp: [f64; 3],
+    pub impratio: f64,
+    /// Torsional friction coefficient, m (torque per unit normal force).
+    pub torsional_friction: f64,
+    pub rolling_friction: f64,
+    /// Viscous damping of each finger joint, N·s/m: sets the free closing speed F/damping.
+    pub finger_damping: f64,
+    /// Softness of the weld that makes the hand follow its mocap target.
+    pub weld_solref: [f64; 2],
+    /// Actuator limit of each finger motor, N.
+    pub max_finger_force: f64,
+}

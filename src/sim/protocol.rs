@@ -1,0 +1,240 @@
+//! Protocols as versioned data: a physics block, a grip force, a list of stages and a success
+//! rule. Every report embeds the whole struct, so a number can always be traced to its settings.
+//! Changing any value of a preset requires bumping its `version`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::physics::{Cone, Physics};
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Protocol {
+    pub name: String,
+    pub version: u32,
+    pub description: String,
+    pub physics: Physics,
+    /// Closing force per finger, N.
+    pub grip_force: f64,
+    /// Deepest hand–object overlap accepted at the start, m (hulls over-cover the mesh
+    /// slightly); `None` skips the check, as the Isaac Gym evaluator does.
+    pub start_penetration_tolerance: Option<f64>,
+    /// Whether both fingers must still touch the object after every stage.
+    pub check_contact_each_stage: bool,
+    pub stages: Vec<Stage>,
+    pub success: SuccessRule,
+}
+
+/// One phase of a trial. Durations in seconds, distances in metres, angles in radians; axes are
+/// in the hand frame unless said otherwise.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Stage {
+    /// Close both fingers with the grip force until they stop (speed below `settle_speed` for
+    /// `settle_time`) or `max_time` passes.
+    Close { max_time: f64, settle_speed: f64, settle_time: f64 },
+    /// Apply m·g to the object along world −z from now on.
+    GravityOn { g: f64 },
+    /// Move the hand by `height` along world +z with a minimum-jerk profile.
+    Lift { height: f64, duration: f64 },
+    Hold { duration: f64 },
+    /// Sinusoidal translation A·sin(2πft) along `axis` (in `frame`) about the current pose.
+    ShakeTranslate { name: String, axis: [f64; 3], frame: AxisFrame, amplitude: f64, frequency: f64, cycles: f64 },
+    /// Sinusoidal rotation θ·sin(2πft) about `axis` through the TCP.
+    ShakeRotate { name: String, axis: [f64; 3], amplitude: f64, frequency: f64, cycles: f64 },
+    /// Constant finger force for a number of steps (SE(3)-DiffusionFields' squeeze).
+    Squeeze { steps: u32, force: f64 },
+    /// Finger force rising by `increment` per step.
+    RampForce { steps: u32, increment: f64 },
+    /// Each step, move the hand target a `fraction` of the way to `goal` (world frame, relative
+    /// to the object's start), fingers held by a PD (`kp`, `kd`) on top of the current force.
+    AttractTo { steps: u32, goal: [f64; 3], fraction: f64, kp: f64, kd: f64 },
+}
+
+impl Stage {
+    /// The stage name used for `failed_stage` in reports.
+    pub fn name(&self) -> &str {
+        match self {
+            Stage::Close { .. } => "close",
+            Stage::GravityOn { .. } => "gravity",
+            Stage::Lift { .. } => "lift",
+            Stage::Hold { .. } => "hold",
+            Stage::ShakeTranslate { name, .. } | Stage::ShakeRotate { name, .. } => name,
+            Stage::Squeeze { .. } => "squeeze",
+            Stage::RampForce { .. } => "ramp",
+            Stage::AttractTo { .. } => "lift",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum AxisFrame {
+    Hand,
+    World,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SuccessRule {
+    /// Both fingers touch the object and its COM moved less than `max_displacement` in the hand
+    /// frame since the end of closing.
+    HeldInHand { max_displacement: f64 },
+    /// SE(3)-DiffusionFields: hand origin to object origin closer than `max_distance`.
+    HandObjectDistance { max_distance: f64 },
+}
+
+/// The protocol names `--protocol` accepts.
+pub const PRESETS: [&str; 3] = ["lift", "acronym", "se3dif"];
+
+impl Protocol {
+    pub fn preset(name: &str) -> Option<Protocol> {
+        match name {
+            "acronym" => Some(acronym()),
+            "lift" => Some(lift()),
+            "se3dif" => Some(se3dif()),
+            _ => None,
+        }
+    }
+
+    /// Simulation steps of the stages with a fixed length (closing may stop early).
+    pub fn max_steps(&self) -> u64 {
+        let dt = self.physics.timestep;
+        let secs = |t: f64| (t / dt).round() as u64;
+        self.stages
+            .iter()
+            .map(|s| match s {
+                Stage::Close { max_time, .. } => secs(*max_time),
+                Stage::GravityOn { .. } => 0,
+                Stage::Lift { duration, .. } | Stage::Hold { duration } => secs(*duration),
+                Stage::ShakeTranslate { frequency, cycles, .. } | Stage::ShakeRotate { frequency, cycles, .. } => {
+                    secs(cycles / frequency)
+                }
+                Stage::Squeeze { steps, .. } | Stage::RampForce { steps, .. } | Stage::AttractTo { steps, .. } => {
+                    *steps as u64
+                }
+            })
+            .sum()
+    }
+}
+
+/// Contact settings shared by `acronym` and `lift`: stiff enough that the 10–30 g ACRONYM
+/// objects neither sink into the fingers nor get ejected (see docs/protocol.md).
+fn grasp_physics() -> Physics {
+    Physics {
+        timestep: 0.002,
+        cone: Cone::Elliptic,
+        condim: 4,
+        solref: [0.004, 1.0],
+        solimp: [0.95, 0.99, 0.001],
+        impratio: 1.0,
+        torsional_friction: 0.005,
+        rolling_friction: 0.0001,
+        finger_damping: 200.0,
+        weld_solref: [0.004, 1.0],
+        max_finger_force: 200.0,
+    }
+}
+
+/// Imitation of ACRONYM's FleX labelling: no gravity at any time, close to a force, shake
+/// along the approach axis, then rotate about the finger-slide axis.
+fn acronym() -> Protocol {
+    Protocol {
+        name: "acronym".into(),
+        version: 1,
+        description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
+                      threshold, shake along the approach axis then about the finger-slide axis; success = \
+                      the object still touches both fingers and stayed in place in the hand frame."
+            .into(),
+        physics: grasp_physics(),
+        grip_force: 20.0,
+        start_penetration_tolerance: Some(0.002),
+        check_contact_each_stage: true,
+        stages: vec![
+            Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 },
+            Stage::ShakeTranslate {
+                name: "shake_approach".into(),
+                axis: [0.0, 0.0, 1.0],
+                frame: AxisFrame::Hand,
+                amplitude: 0.03,
+                frequency: 4.0,
+                cycles: 3.0,
+            },
+            Stage::ShakeRotate {
+                name: "shake_rotate".into(),
+                axis: [1.0, 0.0, 0.0],
+                amplitude: 0.5,
+                frequency: 4.0,
+                cycles: 3.0,
+            },
+        ],
+        success: SuccessRule::HeldInHand { max_displacement: 0.02 },
+    }
+}
+
+/// What a user means by "held after lifting": close without gravity, gravity on (object
+/// upright, mesh −z down), lift 15 cm, hold, shake.
+fn lift() -> Protocol {
+    Protocol {
+        name: "lift".into(),
+        version: 1,
+        description: "Close without gravity, switch gravity on, lift 15 cm in 0.75 s, hold 0.5 s, shake ±2 cm \
+                      at 2 Hz vertically; success = both fingers touch the object and its COM moved less \
+                      than 3 cm in the hand frame."
+            .into(),
+        physics: grasp_physics(),
+        grip_force: 20.0,
+        start_penetration_tolerance: Some(0.002),
+        check_contact_each_stage: true,
+        stages: vec![
+            Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 },
+            Stage::GravityOn { g: 9.81 },
+            Stage::Hold { duration: 0.2 },
+            Stage::Lift { height: 0.15, duration: 0.75 },
+            Stage::Hold { duration: 0.5 },
+            Stage::ShakeTranslate {
+                name: "shake_vertical".into(),
+                axis: [0.0, 0.0, 1.0],
+                frame: AxisFrame::World,
+                amplitude: 0.02,
+                frequency: 2.0,
+                cycles: 2.0,
+            },
+        ],
+        success: SuccessRule::HeldInHand { max_displacement: 0.03 },
+    }
+}
+
+/// Faithful reproduction of SE(3)-DiffusionFields' Isaac Gym evaluator (notes §3a): 250 Hz,
+/// gravity off, −0.6 N squeeze for 301 steps, +1 N per step for 101 steps, 301 steps toward a
+/// point 1.1 m above the object's start; success = hand–object origins within 0.3 m.
+fn se3dif() -> Protocol {
+    Protocol {
+        name: "se3dif".into(),
+        version: 1,
+        description: "Reproduction of the SE(3)-DiffusionFields Isaac Gym evaluator: 250 Hz, no gravity, \
+                      force schedule 0.6 N → 100.6 N, lift toward world (0,0,2) with an object starting at \
+                      z = 0.9, success = hand origin within 0.3 m of the object origin at step 700."
+            .into(),
+        physics: Physics {
+            timestep: 0.004,
+            cone: Cone::Pyramidal,
+            condim: 3,
+            solref: [0.008, 1.0],
+            solimp: [0.95, 0.99, 0.001],
+            impratio: 1.0,
+            torsional_friction: 0.0,
+            rolling_friction: 0.0,
+            finger_damping: 2.0,
+            weld_solref: [0.008, 1.0],
+            max_finger_force: 200.0,
+        },
+        grip_force: 0.6,
+        start_penetration_tolerance: None,
+        check_contact_each_stage: false,
+        stages: vec![
+            Stage::Squeeze { steps: 301, force: 0.6 },
+            Stage::RampForce { steps: 101, increment: 1.0 },
+            Stage::AttractTo { steps: 301, goal: [0.0, 0.0, 1.1], fraction: 0.05, kp: 1000.0, kd: 20.0 },
+        ],
+        success: SuccessRule::HandObjectDistance { max_distance: 0.3 },
+    }
+}

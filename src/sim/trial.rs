@@ -1,0 +1,373 @@
+//! One grasp trial: place the open hand at the grasp pose, run the protocol's stages, judge.
+
+use mujoco_rs::prelude::*;
+use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
+use crate::sim::protocol::{AxisFrame, Protocol, Stage, SuccessRule};
+use crate::sim::world::World;
+
+/// Finger opening at the start of every trial, m (ACRONYM's `gripper/configuration`).
+pub const OPEN_WIDTH: f64 = 0.04;
+
+/// Where and why a grasp failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// `start_penetration`, `nothing_grasped`, a stage name (`close`, `lift`, `shake_rotate`, …),
+    /// `slipped` (moved too far in the hand), `too_far` (se3dif distance) or `sim_error`.
+    pub stage: String,
+    pub reason: String,
+}
+
+/// What a trial measured; absent values were not reached.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Measurements {
+    /// Deepest hand–object overlap with the fingers open, m.
+    pub start_penetration: f64,
+    /// Distance between the finger pads after closing, m.
+    pub closed_gap: Option<f64>,
+    /// Finger–object contacts after closing.
+    pub contacts_after_close: Option<u32>,
+    /// Finger–object contacts at the end of the trial.
+    pub contacts_final: Option<u32>,
+    /// How far the object's COM moved in the hand frame since closing, m.
+    pub displacement: Option<f64>,
+    /// How far the object turned in the hand frame since closing, rad.
+    pub rotation: Option<f64>,
+    /// Hand origin to object origin at the end, m.
+    pub hand_object_distance: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialOutcome {
+    pub success: bool,
+    pub failure: Option<Failure>,
+    pub measurements: Measurements,
+    pub steps: u64,
+}
+
+/// Runs `protocol` for one grasp pose on a worker's own `data`.
+pub fn run_trial(world: &World, data: &mut MjData<&MjModel>, protocol: &Protocol, grasp: &Pose) -> TrialOutcome {
+    let mut sim = Sim::start(world, data, protocol, grasp);
+    let result = sim.run();
+    let mut measurements = std::mem::take(&mut sim.measurements);
+    measurements.hand_object_distance = Some(sim.hand_object_distance());
+    let failure = result.err();
+    TrialOutcome { success: failure.is_none(), failure, measurements, steps: sim.steps }
+}
+
+struct Sim<'w, 'd, 'm> {
+    world: &'w World,
+    data: &'d mut MjData<&'m MjModel>,
+    protocol: &'w Protocol,
+    /// Where the hand target is, before any oscillation of the current stage.
+    base: Pose,
+    /// Closing force per finger, N.
+    force: f64,
+    /// Extra finger force (PD), per finger, recomputed each step when set.
+    finger_hold: Option<FingerHold>,
+    gravity: f64,
+    steps: u64,
+    /// Object pose in the hand frame at the end of closing.
+    reference: Option<Pose>,
+    measurements: Measurements,
+}
+
+#[derive(Clone, Copy)]
+struct FingerHold {
+    target: [f64; 2],
+    kp: f64,
+    kd: f64,
+}
+
+type StageResult = Result<(), Failure>;
+
+fn fail(stage: &str, reason: impl Into<String>) -> Failure {
+    Failure { stage: stage.into(), reason: reason.into() }
+}
+
+impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
+    fn start(world: &'w World, data: &'d mut MjData<&'m MjModel>, protocol: &'w Protocol, grasp: &Pose) -> Self {
+        data.reset();
+        let ids = &world.ids;
+        let t = grasp.translation.vector;
+        let q = mj_quat(&grasp.rotation);
+        {
+            let qpos = data.qpos_mut();
+            qpos[ids.hand_qpos..ids.hand_qpos + 3].copy_from_slice(&[t.x, t.y, t.z]);
+            qpos[ids.hand_qpos + 3..ids.hand_qpos + 7].copy_from_slice(&q);
+            for &adr in &ids.finger_qpos {
+                qpos[adr] = OPEN_WIDTH;
+            }
+        }
+        data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
+        data.mocap_quat_mut()[ids.mocap] = q;
+        data.forward();
+        Sim {
+            world,
+            data,
+            protocol,
+            base: *grasp,
+            force: 0.0,
+            finger_hold: None,
+            gravity: 0.0,
+            steps: 0,
+            reference: None,
+            measurements: Measurements::default(),
+        }
+    }
+
+    fn run(&mut self) -> StageResult {
+        let penetration = self.max_penetration();
+        self.measurements.start_penetration = penetration;
+        if let Some(tolerance) = self.protocol.start_penetration_tolerance {
+            if penetration > tolerance {
+                return Err(fail(
+                    "start_penetration",
+                    format!("hand overlaps the object by {:.1} mm with the fingers open", penetration * 1e3),
+                ));
+            }
+        }
+        for stage in &self.protocol.stages {
+            self.run_stage(stage)?;
+            if self.protocol.check_contact_each_stage && !matches!(stage, Stage::Close { .. }) {
+                self.check_held(stage.name())?;
+            }
+        }
+        self.judge()
+    }
+
+    fn run_stage(&mut self, stage: &Stage) -> StageResult {
+        let dt = self.protocol.physics.timestep;
+        let steps_for = |seconds: f64| (seconds / dt).round() as u64;
+        let base = self.base;
+        match stage {
+            Stage::Close { max_time, settle_speed, settle_time } => {
+                self.force = self.protocol.grip_force;
+                let needed = steps_for(*settle_time).max(1);
+                let mut settled = 0;
+                for _ in 0..steps_for(*max_time) {
+                    self.step(&base)?;
+                    let v = self.data.qvel();
+                    let moving = self.world.ids.finger_dof.iter().any(|&d| v[d].abs() >= *settle_speed);
+                    settled = if moving { 0 } else { settled + 1 };
+                    if settled >= needed {
+                        break;
+                    }
+                }
+                self.after_close()
+            }
+            Stage::GravityOn { g } => {
+                self.gravity = *g;
+                Ok(())
+            }
+            Stage::Hold { duration } => (0..steps_for(*duration)).try_for_each(|_| self.step(&base)),
+            Stage::Lift { height, duration } => {
+                let n = steps_for(*duration);
+                for k in 1..=n {
+                    let s = min_jerk(k as f64 / n as f64);
+                    self.step(&(Translation3::new(0.0, 0.0, height * s) * base))?;
+                }
+                self.base = Translation3::new(0.0, 0.0, *height) * base;
+                Ok(())
+            }
+            Stage::ShakeTranslate { axis, frame, amplitude, frequency, cycles, .. } => {
+                let axis = Vector3::from(*axis).normalize();
+                for k in 1..=steps_for(cycles / frequency) {
+                    let offset = axis * *amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
+                    let target = match frame {
+                        AxisFrame::Hand => base * Translation3::from(offset),
+                        AxisFrame::World => Translation3::from(offset) * base,
+                    };
+                    self.step(&target)?;
+                }
+                Ok(())
+            }
+            Stage::ShakeRotate { axis, amplitude, frequency, cycles, .. } => {
+                let axis = Unit::new_normalize(Vector3::from(*axis));
+                let tcp = Translation3::from(self.world.ids.tcp);
+                for k in 1..=steps_for(cycles / frequency) {
+                    let angle = amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
+                    let turn = UnitQuaternion::from_axis_angle(&axis, angle);
+                    self.step(&(base * tcp * turn * tcp.inverse()))?;
+                }
+                Ok(())
+            }
+            Stage::Squeeze { steps, force } => {
+                self.force = *force;
+                (0..*steps).try_for_each(|_| self.step(&base))?;
+                self.record_reference();
+                Ok(())
+            }
+            Stage::RampForce { steps, increment } => {
+                for _ in 0..*steps {
+                    self.force += increment;
+                    self.step(&base)?;
+                }
+                Ok(())
+            }
+            Stage::AttractTo { steps, goal, fraction, kp, kd } => {
+                let q = self.data.qpos();
+                let target = self.world.ids.finger_qpos.map(|a| q[a]);
+                self.finger_hold = Some(FingerHold { target, kp: *kp, kd: *kd });
+                let goal = Vector3::from(*goal);
+                let mut pose = base;
+                for _ in 0..*steps {
+                    let p = pose.translation.vector;
+                    pose.translation.vector = p + (goal - p) * *fraction;
+                    self.step(&pose)?;
+                }
+                self.base = pose;
+                Ok(())
+            }
+        }
+    }
+
+    /// After closing: classify a miss, record the gap, contacts and the reference pose.
+    fn after_close(&mut self) -> StageResult {
+        let q = self.data.qpos();
+        let gap: f64 = self.world.ids.finger_qpos.iter().map(|&a| q[a]).sum();
+        self.measurements.closed_gap = Some(gap);
+        let touching = self.finger_contacts();
+        self.measurements.contacts_after_close = Some(touching.iter().sum());
+        self.record_reference();
+        match touching {
+            [0, 0] => Err(fail("nothing_grasped", format!("fingers closed to a {:.1} mm gap without touching the object", gap * 1e3))),
+            [0, _] | [_, 0] => Err(fail("close", "the object touches only one finger after closing")),
+            _ => Ok(()),
+        }
+    }
+
+    fn record_reference(&mut self) {
+        self.reference = Some(self.hand_pose().inverse() * self.object_com_pose());
+    }
+
+    fn check_held(&self, stage: &str) -> StageResult {
+        match self.finger_contacts() {
+            [0, 0] => Err(fail(stage, "the object left the hand")),
+            [0, _] | [_, 0] => Err(fail(stage, "the object touches only one finger")),
+            _ => Ok(()),
+        }
+    }
+
+    fn judge(&mut self) -> StageResult {
+        let contacts = self.finger_contacts();
+        self.measurements.contacts_final = Some(contacts.iter().sum());
+        if let Some(reference) = self.reference {
+            let now = self.hand_pose().inverse() * self.object_com_pose();
+            self.measurements.displacement = Some((now.translation.vector - reference.translation.vector).norm());
+            self.measurements.rotation = Some((reference.rotation.inverse() * now.rotation).angle());
+        }
+        match self.protocol.success {
+            SuccessRule::HeldInHand { max_displacement } => {
+                self.check_held("final")?;
+                let moved = self.measurements.displacement.unwrap_or(f64::INFINITY);
+                if moved >= max_displacement {
+                    return Err(fail(
+                        "slipped",
+                        format!("object moved {:.1} mm in the hand (limit {:.1} mm)", moved * 1e3, max_displacement * 1e3),
+                    ));
+                }
+                Ok(())
+            }
+            SuccessRule::HandObjectDistance { max_distance } => {
+                let d = self.hand_object_distance();
+                if d >= max_distance {
+                    return Err(fail("too_far", format!("hand origin {d:.3} m from the object origin (limit {max_distance} m)")));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// One simulation step with the hand target at `target`.
+    fn step(&mut self, target: &Pose) -> StageResult {
+        let ids = &self.world.ids;
+        let t = target.translation.vector;
+        self.data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
+        self.data.mocap_quat_mut()[ids.mocap] = mj_quat(&target.rotation);
+        let hold = self.finger_hold.map(|h| {
+            let (q, v) = (self.data.qpos(), self.data.qvel());
+            [0, 1].map(|i| h.kp * (h.target[i] - q[ids.finger_qpos[i]]) - h.kd * v[ids.finger_dof[i]])
+        });
+        let ctrl = self.data.ctrl_mut();
+        for i in 0..2 {
+            ctrl[ids.actuators[i]] = -self.force + hold.map_or(0.0, |h| h[i]);
+        }
+        self.data.xfrc_applied_mut()[ids.object_body] = [0.0, 0.0, -self.world.object_mass * self.gravity, 0.0, 0.0, 0.0];
+        self.data.step();
+        self.steps += 1;
+        self.check_stable()
+    }
+
+    fn check_stable(&self) -> StageResult {
+        const NAMES: [&str; 8] = [
+            "inertia", "contact buffer full", "constraint buffer full", "visual geom buffer full",
+            "bad qpos", "bad qvel", "bad qacc", "bad ctrl",
+        ];
+        let warnings = &self.data.ffi().warning;
+        if let Some(k) = [1usize, 2, 4, 5, 6].into_iter().find(|&k| warnings[k].number > 0) {
+            return Err(fail("sim_error", format!("MuJoCo warning: {} at step {}", NAMES[k], self.steps)));
+        }
+        if self.data.qpos().iter().any(|v| !v.is_finite()) {
+            return Err(fail("sim_error", format!("non-finite state at step {}", self.steps)));
+        }
+        Ok(())
+    }
+
+    /// Number of contacts of each finger with the object.
+    fn finger_contacts(&self) -> [u32; 2] {
+        let ids = &self.world.ids;
+        let geom_body = self.world.model.geom_bodyid();
+        let mut count = [0; 2];
+        for c in self.data.contact() {
+            let bodies = [geom_body[c.geom[0] as usize] as usize, geom_body[c.geom[1] as usize] as usize];
+            if !bodies.contains(&ids.object_body) {
+                continue;
+            }
+            for (i, &finger) in ids.finger_bodies.iter().enumerate() {
+                if bodies.contains(&finger) {
+                    count[i] += 1;
+                }
+            }
+        }
+        count
+    }
+
+    /// Deepest penetration between any hand geom and the object, m (0 when apart).
+    fn max_penetration(&self) -> f64 {
+        let object = self.world.ids.object_body;
+        let geom_body = self.world.model.geom_bodyid();
+        self.data
+            .contact()
+            .iter()
+            .filter(|c| [c.geom[0], c.geom[1]].iter().any(|&g| geom_body[g as usize] as usize == object))
+            .map(|c| -c.dist)
+            .fold(0.0, f64::max)
+    }
+
+    fn hand_pose(&self) -> Pose {
+        let b = self.world.ids.hand_body;
+        pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b])
+    }
+
+    /// Object pose with its origin at the COM (so displacement measures the COM).
+    fn object_com_pose(&self) -> Pose {
+        let b = self.world.ids.object_body;
+        let frame = pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b]);
+        let com = self.data.xipos()[b];
+        Pose::from_parts(Translation3::new(com[0], com[1], com[2]), frame.rotation)
+    }
+
+    fn hand_object_distance(&self) -> f64 {
+        let xpos = self.data.xpos();
+        let (h, o) = (xpos[self.world.ids.hand_body], xpos[self.world.ids.object_body]);
+        ((h[0] - o[0]).powi(2) + (h[1] - o[1]).powi(2) + (h[2] - o[2]).powi(2)).sqrt()
+    }
+}
+
+/// Minimum-jerk interpolation 10τ³ − 15τ⁴ + 6τ⁵ (zero speed and acceleration at both ends).
+fn min_jerk(tau: f64) -> f64 {
+    tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+}

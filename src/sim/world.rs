@@ -1,0 +1,76 @@
+//! A compiled scene and the indices the protocol stages read and drive.
+
+use anyhow::{Result, anyhow};
+use mujoco_rs::prelude::*;
+use nalgebra::Vector3;
+
+use crate::scene::names;
+
+/// Where things live in the compiled model.
+#[derive(Debug, Clone)]
+pub struct Ids {
+    pub hand_body: usize,
+    pub object_body: usize,
+    pub finger_bodies: [usize; 2],
+    pub hand_qpos: usize,
+    pub object_qpos: usize,
+    pub finger_qpos: [usize; 2],
+    pub finger_dof: [usize; 2],
+    pub actuators: [usize; 2],
+    pub mocap: usize,
+    /// TCP position in the hand frame.
+    pub tcp: Vector3<f64>,
+}
+
+/// One compiled model, shared read-only by every worker (`MjModel` is `Sync`).
+pub struct World {
+    pub model: MjModel,
+    pub ids: Ids,
+    pub object_mass: f64,
+}
+
+impl World {
+    pub fn from_xml(xml: &str) -> Result<Self> {
+        let model = MjModel::from_xml_string(xml).map_err(|e| anyhow!("MuJoCo rejected the scene: {e}"))?;
+        let ids = Ids::find(&model)?;
+        let object_mass = model.body_mass()[ids.object_body];
+        Ok(Self { model, ids, object_mass })
+    }
+
+    pub fn new_data(&self) -> MjData<&MjModel> {
+        MjData::new(&self.model)
+    }
+}
+
+impl Ids {
+    fn find(model: &MjModel) -> Result<Self> {
+        let id = |kind: MjtObjBase, name: &str| {
+            model.name_to_id(kind, name).ok_or_else(|| anyhow!("scene has no {kind:?} named {name}"))
+        };
+        let body = |name| id(MjtObjBase::mjOBJ_BODY, name);
+        let joint = |name| id(MjtObjBase::mjOBJ_JOINT, name);
+        let qpos = |j: usize| model.jnt_qposadr()[j] as usize;
+        let dof = |j: usize| model.jnt_dofadr()[j] as usize;
+        let hand_free = joint("hand_free")?;
+        let object_free = joint("object_free")?;
+        let fingers = [joint(names::FINGER_LEFT)?, joint(names::FINGER_RIGHT)?];
+        let target = body(names::TARGET)?;
+        let tcp_site = id(MjtObjBase::mjOBJ_SITE, names::TCP_SITE)?;
+        let tcp = model.site_pos()[tcp_site];
+        Ok(Self {
+            hand_body: body(names::HAND)?,
+            object_body: body(names::OBJECT)?,
+            finger_bodies: [body(names::FINGER_LEFT)?, body(names::FINGER_RIGHT)?],
+            hand_qpos: qpos(hand_free),
+            object_qpos: qpos(object_free),
+            finger_qpos: fingers.map(qpos),
+            finger_dof: fingers.map(dof),
+            actuators: [
+                id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_LEFT)?,
+                id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_RIGHT)?,
+            ],
+            mocap: model.body_mocapid()[target] as usize,
+            tcp: Vector3::new(tcp[0], tcp[1], tcp[2]),
+        })
+    }
+}
