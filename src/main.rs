@@ -23,6 +23,17 @@ enum Command {
     Eval(EvalArgs),
     /// Write a self-contained MJCF of one trial, to open in MuJoCo's viewer.
     Scene(SceneArgs),
+    /// Write the bundled demo data set (procedural objects, ACRONYM layout, sampled grasps).
+    Demo {
+        /// Output dataset root.
+        #[arg(long)]
+        out: PathBuf,
+        /// Candidate grasps per object.
+        #[arg(long, default_value_t = 40)]
+        grasps: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
     /// Print a protocol's parameters as JSON.
     Protocol {
         #[arg(value_parser = PRESETS)]
@@ -38,6 +49,9 @@ struct EvalArgs {
     /// Protocol preset.
     #[arg(long, default_value = "lift", value_parser = PRESETS)]
     protocol: String,
+    /// A protocol file (JSON, as `mjgrasp protocol NAME` prints it) instead of a preset.
+    #[arg(long, value_name = "FILE", conflicts_with = "protocol")]
+    protocol_file: Option<PathBuf>,
     /// Worker threads (results do not depend on it).
     #[arg(long, default_value_t = default_threads())]
     threads: usize,
@@ -97,7 +111,10 @@ fn run(cli: Cli) -> Result<()> {
                 dataset_root: args.dataset,
                 objects,
                 grasps_file: args.grasps,
-                protocol: protocol(&args.protocol)?,
+                protocol: match &args.protocol_file {
+                    Some(file) => Protocol::from_file(file)?,
+                    None => protocol(&args.protocol)?,
+                },
                 threads: args.threads.max(1),
                 seed: args.seed,
                 sample: args.sample,
@@ -125,6 +142,12 @@ fn run(cli: Cli) -> Result<()> {
                 args.cache.or_else(default_cache_dir).as_deref(),
             )?;
             println!("{}", written.display());
+            Ok(())
+        }
+        Command::Demo { out, grasps, seed } => {
+            for h5 in mjgrasp::demo::write_demo_dataset(&out, grasps, seed)? {
+                println!("{}", h5.display());
+            }
             Ok(())
         }
         Command::Protocol { name } => {

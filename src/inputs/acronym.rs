@@ -106,27 +106,38 @@ pub struct AcronymFileContents<'a> {
 pub fn write_acronym_h5(path: &Path, contents: &AcronymFileContents) -> Result<()> {
     let mut builder = hdf5_pure::FileBuilder::new();
     let mp = contents.mass_properties;
-    builder.create_dataset("object/file").with_vlen_strings(&[contents.mesh_file]).with_shape(&[]);
-    builder.create_dataset("object/scale").with_f64_data(&[contents.scale]).with_shape(&[]);
-    builder.create_dataset("object/mass").with_f64_data(&[mp.mass]).with_shape(&[]);
-    builder.create_dataset("object/com").with_f64_data(&mp.com).with_shape(&[3]);
+    let mut object = builder.create_group("object");
+    object.create_dataset("file").with_vlen_strings(&[contents.mesh_file]).with_shape(&[]);
     let inertia: Vec<f64> = (0..3).flat_map(|r| (0..3).map(move |c| mp.inertia[(r, c)])).collect();
-    builder.create_dataset("object/inertia").with_f64_data(&inertia).with_shape(&[3, 3]);
-    builder.create_dataset("object/volume").with_f64_data(&[contents.volume]).with_shape(&[]);
-    builder.create_dataset("object/density").with_f64_data(&[contents.density]).with_shape(&[]);
-    builder.create_dataset("object/friction").with_f64_data(&[contents.friction]).with_shape(&[]);
-    builder.create_dataset("gripper/type").with_vlen_strings(&["panda"]).with_shape(&[]);
-    builder.create_dataset("gripper/configuration").with_f64_data(&[0.04]).with_shape(&[1]);
+    for (key, values, shape) in [
+        ("scale", vec![contents.scale], vec![]),
+        ("mass", vec![mp.mass], vec![]),
+        ("com", mp.com.to_vec(), vec![3]),
+        ("inertia", inertia, vec![3, 3]),
+        ("volume", vec![contents.volume], vec![]),
+        ("density", vec![contents.density], vec![]),
+        ("friction", vec![contents.friction], vec![]),
+    ] {
+        object.create_dataset(key).with_f64_data(&values).with_shape(&shape);
+    }
+    builder.add_group(object.finish());
+    let mut gripper = builder.create_group("gripper");
+    gripper.create_dataset("type").with_vlen_strings(&["panda"]).with_shape(&[]);
+    gripper.create_dataset("configuration").with_f64_data(&[0.04]).with_shape(&[1]);
+    builder.add_group(gripper.finish());
+    let mut grasps = builder.create_group("grasps");
     let rows: Vec<f64> = contents.grasps.iter().flat_map(|p| p.to_row_major()).collect();
     let n = contents.grasps.len() as u64;
-    builder.create_dataset("grasps/transforms").with_f64_data(&rows).with_shape(&[n, 4, 4]);
+    grasps.create_dataset("transforms").with_f64_data(&rows).with_shape(&[n, 4, 4]);
     if let Some(labels) = contents.labels {
         let values: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
-        builder
-            .create_dataset("grasps/qualities/flex/object_in_gripper")
-            .with_i64_data(&values)
-            .with_shape(&[n]);
+        let mut qualities = grasps.create_group("qualities");
+        let mut flex = qualities.create_group("flex");
+        flex.create_dataset("object_in_gripper").with_i64_data(&values).with_shape(&[n]);
+        qualities.add_group(flex.finish());
+        grasps.add_group(qualities.finish());
     }
+    builder.add_group(grasps.finish());
     builder.write(path).map_err(|e| anyhow!("{}: cannot write HDF5: {e}", path.display()))
 }
 

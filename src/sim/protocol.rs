@@ -95,6 +95,13 @@ impl Protocol {
         }
     }
 
+    /// Reads a protocol file (JSON, the layout `mjgrasp protocol NAME` prints).
+    pub fn from_file(path: &std::path::Path) -> anyhow::Result<Protocol> {
+        use anyhow::Context;
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read protocol file", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not a valid protocol", path.display()))
+    }
+
     /// Simulation steps of the stages with a fixed length (closing may stop early).
     pub fn max_steps(&self) -> u64 {
         let dt = self.physics.timestep;

@@ -298,6 +298,12 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         self.data.xfrc_applied_mut()[ids.object_body] = [0.0, 0.0, -self.world.object_mass * self.gravity, 0.0, 0.0, 0.0];
         self.data.step();
         self.steps += 1;
+        if std::env::var_os("MJGRASP_TRACE").is_some() && self.steps % 20 == 0 {
+            let q = self.data.qpos();
+            let rel = self.hand_pose().inverse() * self.object_com_pose();
+            let target_err = (self.hand_pose().inverse() * target).translation.vector.norm();
+            eprintln!("{:5} q=({:.4},{:.4}) c={:?} rel=({:.4},{:.4},{:.4}) terr={:.4}", self.steps, q[ids.finger_qpos[0]], q[ids.finger_qpos[1]], self.finger_contacts(), rel.translation.x, rel.translation.y, rel.translation.z, target_err);
+        }
         self.check_stable()
     }
 

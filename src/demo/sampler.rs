@@ -1,0 +1,146 @@
+//! A simple antipodal grasp sampler for the demo objects: pick a surface point, cast a ray
+//! through the object along its inward normal, keep pairs that fit the open hand and whose
+//! normals lie within the friction cone of the closing line, place the pads on them with a
+//! random approach direction, and drop hands whose open geometry overlaps the mesh.
+
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+
+use crate::geometry::pose::Pose;
+use crate::inputs::mesh::TriMesh;
+use crate::sim::trial::OPEN_WIDTH;
+
+/// Half-angle of the accepted friction cone (μ ≈ 0.5).
+const CONE: f64 = 0.45;
+/// Pad-centre depths along the approach axis, hand frame (pads span z 0.066–0.112).
+const DEPTH: (f64, f64) = (0.085, 0.105);
+
+pub fn sample_grasps(mesh: &TriMesh, count: usize, rng: &mut impl Rng) -> Vec<Pose> {
+    let areas: Vec<f64> = mesh.triangles.iter().map(|t| normal_and_area(mesh, t).1).collect();
+    let total: f64 = areas.iter().sum();
+    let mut grasps = Vec::with_capacity(count);
+    for _ in 0..count * 200 {
+        if grasps.len() == count {
+            break;
+        }
+        let tri = pick_weighted(&areas, total, rng);
+        let (normal, _) = normal_and_area(mesh, &mesh.triangles[tri]);
+        let p = point_in_triangle(mesh, tri, rng);
+        let Some((q, exit_normal)) = exit_point(mesh, &(p - normal * 1e-6), &(-normal)) else { continue };
+        let width = (q - p).norm();
+        if width > 2.0 * OPEN_WIDTH - 0.004 || width < 0.002 {
+            continue;
+        }
+        let axis = (q - p) / width;
+        if normal.dot(&-axis).acos() > CONE || exit_normal.dot(&axis).acos() > CONE {
+            continue;
+        }
+        let pose = hand_pose((p + q) / 2.0, axis, rng.random_range(0.0..std::f64::consts::TAU), rng.random_range(DEPTH.0..DEPTH.1));
+        if !open_hand_overlaps(mesh, &pose) {
+            grasps.push(pose);
+        }
+    }
+    grasps
+}
+
+/// Hand pose with fingers closing along `axis` through `centre`, approach turned by `spin`.
+fn hand_pose(centre: Vector3<f64>, axis: Vector3<f64>, spin: f64, depth: f64) -> Pose {
+    let helper = if axis.z.abs() < 0.9 { Vector3::z() } else { Vector3::x() };
+    let start = axis.cross(&helper).normalize();
+    let approach = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), spin) * start;
+    let y = approach.cross(&axis);
+    let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[axis, y, approach]));
+    let origin = centre - approach * depth;
+    Pose::from_parts(Translation3::from(origin), UnitQuaternion::from_rotation_matrix(&rotation))
+}
+
+/// Whether any mesh vertex or triangle centre lies inside the open hand's boxes.
+fn open_hand_overlaps(mesh: &TriMesh, pose: &Pose) -> bool {
+    // (centre, half size) of palm, palm bar and both open fingers, from mjcf/franka_hand.xml.
+    const BOXES: [([f64; 3], [f64; 3]); 4] = [
+        ([0.0, 0.0, 0.0163], [0.1004, 0.0316, 0.0422]),
+        ([0.0, 0.0, 0.0622], [0.1, 0.0175, 0.0038]),
+        ([0.0526, 0.0, 0.0891], [0.0126, 0.0105, 0.0231]),
+        ([-0.0526, 0.0, 0.0891], [0.0126, 0.0105, 0.0231]),
+    ];
+    let inverse = pose.inverse();
+    let centres = mesh.triangles.iter().map(|t| {
+        let [a, b, c] = t.map(|i| Vector3::from(mesh.vertices[i as usize]));
+        (a + b + c) / 3.0
+    });
+    mesh.vertices.iter().map(|v| Vector3::from(*v)).chain(centres).any(|v| {
+        let local = inverse.transform_point(&v.into());
+        BOXES.iter().any(|(c, h)| (0..3).all(|i| (local[i] - c[i]).abs() < h[i]))
+    })
+}
+
+fn normal_and_area(mesh: &TriMesh, t: &[u32; 3]) -> (Vector3<f64>, f64) {
+    let [a, b, c] = t.map(|i| Vector3::from(mesh.vertices[i as usize]));
+    let n = (b - a).cross(&(c - a));
+    let norm = n.norm();
+    (if norm > 0.0 { n / norm } else { Vector3::z() }, 0.5 * norm)
+}
+
+fn pick_weighted(weights: &[f64], total: f64, rng: &mut impl Rng) -> usize {
+    let mut x = rng.random_range(0.0..total);
+    for (i, w) in weights.iter().enumerate() {
+        if x < *w {
+            return i;
+        }
+        x -= w;
+    }
+    weights.len() - 1
+}
+
+fn point_in_triangle(mesh: &TriMesh, tri: usize, rng: &mut impl Rng) -> Vector3<f64> {
+    let [a, b, c] = mesh.triangles[tri].map(|i| Vector3::from(mesh.vertices[i as usize]));
+    let (mut u, mut v): (f64, f64) = (rng.random(), rng.random());
+    if u + v > 1.0 {
+        (u, v) = (1.0 - u, 1.0 - v);
+    }
+    a + (b - a) * u + (c - a) * v
+}
+
+/// First crossing of the ray with the mesh (Möller–Trumbore): point and that triangle's normal.
+fn exit_point(mesh: &TriMesh, origin: &Vector3<f64>, dir: &Vector3<f64>) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let mut best: Option<(f64, usize)> = None;
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = t.map(|k| Vector3::from(mesh.vertices[k as usize]));
+        let (e1, e2) = (b - a, c - a);
+        let h = dir.cross(&e2);
+        let det = e1.dot(&h);
+        if det.abs() < 1e-14 {
+            continue;
+        }
+        let s = origin - a;
+        let u = s.dot(&h) / det;
+        let q = s.cross(&e1);
+        let v = dir.dot(&q) / det;
+        let t_hit = e2.dot(&q) / det;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t_hit > 1e-5 && best.is_none_or(|(bt, _)| t_hit < bt) {
+            best = Some((t_hit, i));
+        }
+    }
+    best.map(|(t, i)| (origin + dir * t, normal_and_area(mesh, &mesh.triangles[i]).0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::shapes::box_mesh;
+    use rand::SeedableRng;
+
+    #[test]
+    fn box_grasps_close_across_the_box_without_overlap() {
+        let mesh = box_mesh(0.05, 0.05, 0.1);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let grasps = sample_grasps(&mesh, 20, &mut rng);
+        assert_eq!(grasps.len(), 20);
+        for g in &grasps {
+            assert!(!open_hand_overlaps(&mesh, g));
+            // Closing axis (hand x) is along a box face normal: ±x or ±y of the object.
+            let x = g.rotation * Vector3::x();
+            assert!(x.x.abs().max(x.y.abs()) > (CONE).cos() - 1e-9, "{x}");
+        }
+    }
+}
