@@ -75,9 +75,9 @@ pub enum AxisFrame {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum SuccessRule {
-    /// Both fingers touch the object and its COM moved less than `max_displacement` in the hand
-    /// frame since the end of closing.
-    HeldInHand { max_displacement: f64 },
+    /// Both fingers touch the object, and since the end of closing its COM moved less than
+    /// `max_displacement` and it turned less than `max_rotation` (rad) in the hand frame.
+    HeldInHand { max_displacement: f64, max_rotation: Option<f64> },
     /// SE(3)-DiffusionFields: hand origin to object origin closer than `max_distance`.
     HandObjectDistance { max_distance: f64 },
 }
@@ -123,17 +123,19 @@ impl Protocol {
     }
 }
 
-/// Contact settings shared by `acronym` and `lift`: stiff enough that the 10–30 g ACRONYM
-/// objects neither sink into the fingers nor get ejected (see docs/protocol.md).
+/// Contact settings shared by `acronym` and `lift`: stiff enough that the 2–200 g ACRONYM
+/// objects neither sink into the fingers nor get ejected. At 2 ms, elliptic cones let the
+/// fingers chatter on light objects (calibration: pooled balanced accuracy 0.63 → 0.73 at
+/// 1 ms); torsional friction 0.02 m stands for the pads' contact patch (docs/protocol.md).
 fn grasp_physics() -> Physics {
     Physics {
-        timestep: 0.002,
+        timestep: 0.001,
         cone: Cone::Elliptic,
         condim: 4,
         solref: [0.004, 1.0],
         solimp: [0.95, 0.99, 0.001],
         impratio: 1.0,
-        torsional_friction: 0.005,
+        torsional_friction: 0.02,
         rolling_friction: 0.0001,
         finger_damping: 200.0,
         weld_solref: [0.004, 1.0],
@@ -161,19 +163,19 @@ fn acronym() -> Protocol {
                 name: "shake_approach".into(),
                 axis: [0.0, 0.0, 1.0],
                 frame: AxisFrame::Hand,
-                amplitude: 0.03,
-                frequency: 4.0,
-                cycles: 3.0,
+                amplitude: 0.005,
+                frequency: 2.0,
+                cycles: 2.0,
             },
             Stage::ShakeRotate {
                 name: "shake_rotate".into(),
                 axis: [1.0, 0.0, 0.0],
-                amplitude: 0.5,
-                frequency: 4.0,
-                cycles: 3.0,
+                amplitude: 0.1,
+                frequency: 2.0,
+                cycles: 2.0,
             },
         ],
-        success: SuccessRule::HeldInHand { max_displacement: 0.02 },
+        success: SuccessRule::HeldInHand { max_displacement: 0.02, max_rotation: None },
     }
 }
 
@@ -206,7 +208,7 @@ fn lift() -> Protocol {
                 cycles: 2.0,
             },
         ],
-        success: SuccessRule::HeldInHand { max_displacement: 0.03 },
+        success: SuccessRule::HeldInHand { max_displacement: 0.03, max_rotation: None },
     }
 }
 

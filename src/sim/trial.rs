@@ -260,13 +260,21 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             self.measurements.rotation = Some((reference.rotation.inverse() * now.rotation).angle());
         }
         match self.protocol.success {
-            SuccessRule::HeldInHand { max_displacement } => {
+            SuccessRule::HeldInHand { max_displacement, max_rotation } => {
                 self.check_held("final")?;
                 let moved = self.measurements.displacement.unwrap_or(f64::INFINITY);
-                if moved >= max_displacement {
+                let turned = self.measurements.rotation.unwrap_or(f64::INFINITY);
+                let max_rotation = max_rotation.unwrap_or(f64::INFINITY);
+                if moved >= max_displacement || turned >= max_rotation {
                     return Err(fail(
                         "slipped",
-                        format!("object moved {:.1} mm in the hand (limit {:.1} mm)", moved * 1e3, max_displacement * 1e3),
+                        format!(
+                            "object moved {:.1} mm and turned {:.1}° in the hand (limits {:.1} mm, {:.1}°)",
+                            moved * 1e3,
+                            turned.to_degrees(),
+                            max_displacement * 1e3,
+                            max_rotation.to_degrees()
+                        ),
                     ));
                 }
                 Ok(())
@@ -298,12 +306,6 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         self.data.xfrc_applied_mut()[ids.object_body] = [0.0, 0.0, -self.world.object_mass * self.gravity, 0.0, 0.0, 0.0];
         self.data.step();
         self.steps += 1;
-        if std::env::var_os("MJGRASP_TRACE").is_some() && self.steps % 20 == 0 {
-            let q = self.data.qpos();
-            let rel = self.hand_pose().inverse() * self.object_com_pose();
-            let target_err = (self.hand_pose().inverse() * target).translation.vector.norm();
-            eprintln!("{:5} q=({:.4},{:.4}) c={:?} rel=({:.4},{:.4},{:.4}) terr={:.4}", self.steps, q[ids.finger_qpos[0]], q[ids.finger_qpos[1]], self.finger_contacts(), rel.translation.x, rel.translation.y, rel.translation.z, target_err);
-        }
         self.check_stable()
     }
 

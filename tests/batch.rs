@@ -1,0 +1,80 @@
+//! Batch runs on the bundled demo objects: determinism across thread counts, resuming, the
+//! record schema, and `mjgrasp scene` output that MuJoCo loads.
+
+mod common;
+
+use common::{demo_dataset, mjgrasp, read_jsonl, stderr};
+
+fn eval(dataset: &std::path::Path, out: &std::path::Path, threads: &str, extra: &[&str]) {
+    let mut args = vec![
+        "eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "lift", "--threads", threads,
+        "--seed", "7", "--out", out.to_str().unwrap(), "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let run = mjgrasp(&args);
+    assert!(run.status.success(), "{}", stderr(&run));
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bytes_and_resume_completes_a_torn_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 12);
+    let (one, two, torn) = (dir.path().join("t1"), dir.path().join("t2"), dir.path().join("torn"));
+    eval(&dataset, &one, "1", &[]);
+    eval(&dataset, &two, "2", &[]);
+    let a = std::fs::read(one.join("grasps.jsonl")).unwrap();
+    let b = std::fs::read(two.join("grasps.jsonl")).unwrap();
+    assert_eq!(a, b, "per-grasp results differ between 1 and 2 threads");
+
+    let records = read_jsonl(&one.join("grasps.jsonl"));
+    assert_eq!(records.len(), 60);
+    assert!(records.iter().any(|r| r["success"] == true), "no demo grasp held");
+    for r in &records {
+        for key in ["object", "grasp_index", "success", "protocol", "protocol_version", "seed", "mjgrasp_version", "mujoco_version"] {
+            assert!(!r[key].is_null(), "record lacks {key}: {r}");
+        }
+        assert_eq!(r["success"] == true, r["failed_stage"].is_null());
+    }
+
+    // A run killed mid-write: half the lines and a torn one. Resuming finishes it identically.
+    std::fs::create_dir_all(&torn).unwrap();
+    let text = String::from_utf8(a.clone()).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut partial = lines[..25].join("\n");
+    partial.push('\n');
+    partial.push_str(&lines[25][..40]);
+    std::fs::write(torn.join("grasps.jsonl"), partial).unwrap();
+    eval(&dataset, &torn, "2", &[]);
+    assert_eq!(std::fs::read(torn.join("grasps.jsonl")).unwrap(), a);
+    let s1: serde_json::Value = serde_json::from_slice(&std::fs::read(one.join("summary.json")).unwrap()).unwrap();
+    let s2: serde_json::Value = serde_json::from_slice(&std::fs::read(torn.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s1["total"], s2["total"]);
+    assert_eq!(s1["protocol"]["name"], "lift");
+    assert_eq!(s1["seed"], 7);
+}
+
+#[test]
+fn resuming_with_other_settings_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 2);
+    let out = dir.path().join("out");
+    eval(&dataset, &out, "2", &[]);
+    let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "acronym", "--out", out.to_str().unwrap()]);
+    assert!(!run.status.success());
+    assert!(stderr(&run).contains("holds results of another run"), "{}", stderr(&run));
+}
+
+#[test]
+fn exported_scene_loads_in_mujoco() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 3);
+    let out = dir.path().join("scene");
+    let h5 = dataset.join("grasps/Mug_demo_mug_1.0.h5");
+    let run = mjgrasp(&["scene", h5.to_str().unwrap(), "--grasp", "2", "--out", out.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let model = mujoco_rs::prelude::MjModel::from_xml(out.join("scene.xml")).expect("MuJoCo loads the exported scene");
+    // Hand + two fingers + object + mocap target + world.
+    assert_eq!(model.ffi().nbody, 6);
+    let out_of_range = mjgrasp(&["scene", h5.to_str().unwrap(), "--grasp", "99", "--out", out.to_str().unwrap()]);
+    assert!(stderr(&out_of_range).contains("grasp 99 does not exist"));
+}

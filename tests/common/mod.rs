@@ -1,0 +1,38 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn mjgrasp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mjgrasp")).args(args).output().expect("mjgrasp runs")
+}
+
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The ACRONYM dev set: $MJGRASP_ACRONYM, else ../shared/acronym beside the repository.
+pub fn acronym_root() -> Option<PathBuf> {
+    let root = std::env::var_os("MJGRASP_ACRONYM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
+    root.join("grasps").is_dir().then_some(root)
+}
+
+pub const MUG: &str = "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
+
+/// Writes the demo data set with `grasps` grasps per object into `dir`.
+pub fn demo_dataset(dir: &Path, grasps: usize) -> PathBuf {
+    let root = dir.join("dataset");
+    mjgrasp::demo::write_demo_dataset(&root, grasps, 0).expect("demo data set");
+    root
+}
+
+pub fn read_jsonl(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .expect("results file")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON line"))
+        .collect()
+}
