@@ -64,7 +64,7 @@ impl PreparedObject {
 
     /// Compiles the scene for `protocol` with the hand at the origin (trials move it).
     pub fn world(&self, protocol: &Protocol) -> Result<World> {
-        let xml = scene_xml(&self.model(None), &protocol.physics, &Pose::identity());
+        let xml = scene_xml(&self.model(None), protocol, &Pose::identity());
         World::from_xml(&xml).with_context(|| format!("object {}", self.source.name))
     }
 }

@@ -19,7 +19,7 @@ pub fn export_scene(h5: &Path, dataset: &Path, grasp: usize, protocol: &Protocol
     let object = PreparedObject::load(source, &DecompositionParams::default(), cache)?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     object.mesh.write_obj(&out.join("object.obj"))?;
-    let xml = scene_xml(&object.model(Some("object.obj")), &protocol.physics, &pose);
+    let xml = scene_xml(&object.model(Some("object.obj")), protocol, &pose);
     let path = out.join("scene.xml");
     std::fs::write(&path, xml).with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(path)

@@ -14,7 +14,8 @@ use std::fmt::Write;
 use crate::geometry::decomposition::Decomposition;
 use crate::geometry::pose::{Pose, mj_quat};
 use crate::inputs::acronym::MassProperties;
-use crate::sim::physics::Physics;
+use crate::sim::physics::FingerDrive;
+use crate::sim::protocol::Protocol;
 
 const HAND_TEMPLATE: &str = include_str!("../../mjcf/franka_hand.xml");
 
@@ -28,10 +29,11 @@ pub struct ObjectModel<'a> {
     pub visual_mesh_file: Option<&'a str>,
 }
 
-/// Writes the MJCF of one scene. `hand_pose` is where the hand (and its mocap target) start.
-pub fn scene_xml(object: &ObjectModel, physics: &Physics, hand_pose: &Pose) -> String {
+/// Writes the MJCF of one scene for `protocol`. `hand_pose` is where the hand (and its mocap
+/// target) start.
+pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, hand_pose: &Pose) -> String {
     let mut xml = String::new();
-    let p = physics;
+    let p = &protocol.physics;
     let pos = hand_pose.translation.vector;
     let pos = format!("{} {} {}", pos.x, pos.y, pos.z);
     let quat = mj_quat(&hand_pose.rotation).map(|v| v.to_string()).join(" ");
@@ -91,17 +93,29 @@ pub fn scene_xml(object: &ObjectModel, physics: &Physics, hand_pose: &Pose) -> S
     <weld name="hand_to_target" body1="{target}" body2="hand" relpose="0 0 0 1 0 0 0" solref="{w0} {w1}"/>
   </equality>
   <actuator>
-    <motor name="finger_left" joint="finger_left" ctrlrange="-{fmax} {fmax}"/>
-    <motor name="finger_right" joint="finger_right" ctrlrange="-{fmax} {fmax}"/>
-  </actuator>
+{actuators}  </actuator>
 </mujoco>
 "#,
         target = names::TARGET,
         w0 = p.weld_solref[0],
         w1 = p.weld_solref[1],
-        fmax = p.max_finger_force,
+        actuators = finger_actuators(protocol),
     );
     xml
+}
+
+fn finger_actuators(protocol: &Protocol) -> String {
+    let fmax = protocol.physics.max_finger_force;
+    [names::FINGER_LEFT, names::FINGER_RIGHT]
+        .iter()
+        .map(|finger| match protocol.physics.finger_drive {
+            FingerDrive::Motor => format!("    <motor name=\"{finger}\" joint=\"{finger}\" ctrlrange=\"-{fmax} {fmax}\"/>\n"),
+            FingerDrive::ForceLimitedPosition { kp, .. } => format!(
+                "    <position name=\"{finger}\" joint=\"{finger}\" kp=\"{kp}\" forcerange=\"-{f} {f}\"/>\n",
+                f = protocol.grip_force
+            ),
+        })
+        .collect()
 }
 
 fn write_object_body(xml: &mut String, object: &ObjectModel) {

@@ -32,10 +32,25 @@ pub struct Physics {
     /// Torsional friction coefficient, m (torque per unit normal force).
     pub torsional_friction: f64,
     pub rolling_friction: f64,
-    /// Viscous damping of each finger joint, N·s/m: sets the free closing speed F/damping.
+    /// Viscous damping of each finger joint, N·s/m.
     pub finger_damping: f64,
+    pub finger_drive: FingerDrive,
     /// Softness of the weld that makes the hand follow its mocap target.
     pub weld_solref: [f64; 2],
     /// Actuator limit of each finger motor, N.
     pub max_finger_force: f64,
+}
+
+/// How the fingers are driven.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum FingerDrive {
+    /// A force command per step (the protocol's force schedule).
+    Motor,
+    /// A position servo (stiffness `kp`, N/m) whose target closes at `speed` (m/s) down to
+    /// `overshoot` past fully closed, its force clamped to the grip force: the fingers close at
+    /// a set speed, and once blocked the servo saturates, so they squeeze with exactly the grip
+    /// force. (A velocity servo cannot do this: MuJoCo's implicit integration keeps its damping
+    /// even while the force is clamped.)
+    ForceLimitedPosition { speed: f64, kp: f64, overshoot: f64 },
 }

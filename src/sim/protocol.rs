@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::sim::physics::{Cone, Physics};
+use crate::sim::physics::{Cone, FingerDrive, Physics};
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Protocol {
@@ -138,6 +138,7 @@ fn grasp_physics() -> Physics {
         torsional_friction: 0.02,
         rolling_friction: 0.0001,
         finger_damping: 200.0,
+        finger_drive: FingerDrive::Motor,
         weld_solref: [0.004, 1.0],
         max_finger_force: 200.0,
     }
@@ -153,7 +154,8 @@ fn acronym() -> Protocol {
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
             .into(),
-        physics: grasp_physics(),
+        // Calibrated with a force motor and viscous fingers closing at F/damping = 0.1 m/s.
+        physics: Physics { finger_damping: 200.0, finger_drive: FingerDrive::Motor, ..grasp_physics() },
         grip_force: 20.0,
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
@@ -189,7 +191,15 @@ fn lift() -> Protocol {
                       at 2 Hz vertically; success = both fingers touch the object and its COM moved less \
                       than 3 cm in the hand frame."
             .into(),
-        physics: grasp_physics(),
+        // Stiff friction (impratio 10) and a force-limited servo, so that a load below 2μF stays
+        // in the hand and one above slips (tests/lift_physics.rs).
+        physics: Physics {
+            impratio: 10.0,
+            // Critical damping of the servo on a 15 g finger: 2·sqrt(kp·m).
+            finger_damping: 17.0,
+            finger_drive: FingerDrive::ForceLimitedPosition { speed: 0.1, kp: 5000.0, overshoot: 0.02 },
+            ..grasp_physics()
+        },
         grip_force: 20.0,
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
@@ -233,6 +243,7 @@ fn se3dif() -> Protocol {
             torsional_friction: 0.0,
             rolling_friction: 0.0,
             finger_damping: 2.0,
+            finger_drive: FingerDrive::Motor,
             weld_solref: [0.008, 1.0],
             max_finger_force: 200.0,
         },

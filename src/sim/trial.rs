@@ -5,6 +5,7 @@ use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
+use crate::sim::physics::FingerDrive;
 use crate::sim::protocol::{AxisFrame, Protocol, Stage, SuccessRule};
 use crate::sim::world::World;
 
@@ -69,6 +70,8 @@ struct Sim<'w, 'd, 'm> {
     finger_hold: Option<FingerHold>,
     gravity: f64,
     steps: u64,
+    /// Step at which the fingers began to close.
+    close_started: Option<u64>,
     /// Object pose in the hand frame at the end of closing.
     reference: Option<Pose>,
     measurements: Measurements,
@@ -113,6 +116,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             finger_hold: None,
             gravity: 0.0,
             steps: 0,
+            close_started: None,
             reference: None,
             measurements: Measurements::default(),
         }
@@ -145,6 +149,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         match stage {
             Stage::Close { max_time, settle_speed, settle_time } => {
                 self.force = self.protocol.grip_force;
+                self.close_started = Some(self.steps);
                 let needed = steps_for(*settle_time).max(1);
                 let mut settled = 0;
                 for _ in 0..steps_for(*max_time) {
@@ -299,9 +304,19 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             let (q, v) = (self.data.qpos(), self.data.qvel());
             [0, 1].map(|i| h.kp * (h.target[i] - q[ids.finger_qpos[i]]) - h.kd * v[ids.finger_dof[i]])
         });
+        let command = match self.protocol.physics.finger_drive {
+            FingerDrive::Motor => -self.force,
+            FingerDrive::ForceLimitedPosition { speed, overshoot, .. } => match self.close_started {
+                Some(start) => {
+                    let elapsed = (self.steps - start) as f64 * self.protocol.physics.timestep;
+                    (OPEN_WIDTH - speed * elapsed).max(-overshoot)
+                }
+                None => OPEN_WIDTH,
+            },
+        };
         let ctrl = self.data.ctrl_mut();
         for i in 0..2 {
-            ctrl[ids.actuators[i]] = -self.force + hold.map_or(0.0, |h| h[i]);
+            ctrl[ids.actuators[i]] = command + hold.map_or(0.0, |h| h[i]);
         }
         self.data.xfrc_applied_mut()[ids.object_body] = [0.0, 0.0, -self.world.object_mass * self.gravity, 0.0, 0.0, 0.0];
         self.data.step();

@@ -1,0 +1,52 @@
+//! On the real ACRONYM dev set (../shared/acronym): labels are read and compared, and every
+//! protocol runs end to end on the sample mug. Skipped, loudly, when the data is absent.
+
+mod common;
+
+use common::{MUG, acronym_root, mjgrasp, read_jsonl, stderr};
+
+fn run(protocol: &str, sample: &str) -> Option<(serde_json::Value, Vec<serde_json::Value>)> {
+    let Some(root) = acronym_root() else {
+        eprintln!("skipped: no ACRONYM dev set (set MJGRASP_ACRONYM)");
+        return None;
+    };
+    let out = tempfile::tempdir().unwrap();
+    let h5 = root.join("grasps").join(format!("{MUG}.h5"));
+    let result = mjgrasp(&[
+        "eval", "--dataset", root.to_str().unwrap(), "--protocol", protocol, "--sample", sample,
+        "--out", out.path().to_str().unwrap(), "--quiet", h5.to_str().unwrap(),
+    ]);
+    assert!(result.status.success(), "{}", stderr(&result));
+    let summary = serde_json::from_slice(&std::fs::read(out.path().join("summary.json")).unwrap()).unwrap();
+    Some((summary, read_jsonl(&out.path().join("grasps.jsonl"))))
+}
+
+#[test]
+fn acronym_protocol_agrees_with_flex_labels_better_than_chance() {
+    let Some((summary, records)) = run("acronym", "60") else { return };
+    assert_eq!(records.len(), 60);
+    assert!(records.iter().all(|r| r["label"].is_boolean()), "labels missing from records");
+    let agreement = &summary["objects"][0]["agreement"];
+    let confusion = &agreement["confusion"];
+    let total: u64 = ["true_positive", "false_positive", "true_negative", "false_negative"]
+        .iter()
+        .map(|k| confusion[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(total, 60);
+    let balanced = agreement["balanced_accuracy"].as_f64().unwrap();
+    eprintln!("mug, 60 grasps: balanced accuracy {balanced:.3}");
+    assert!(balanced > 0.65, "balanced accuracy {balanced}");
+    let geometry = &summary["objects"][0]["geometry"];
+    assert!(geometry["hull_count"].as_u64().unwrap() > 4, "the mug must be decomposed: {geometry}");
+}
+
+#[test]
+fn se3dif_protocol_runs_on_the_mug() {
+    let Some((summary, records)) = run("se3dif", "30") else { return };
+    assert_eq!(records.len(), 30);
+    assert!(records.iter().all(|r| r["steps"] == 703 || r["failed_stage"] == "sim_error"));
+    let rate = summary["total"]["success_rate"].as_f64().unwrap();
+    eprintln!("se3dif on the mug, 30 grasps: success rate {:.1} %", 100.0 * rate);
+    assert!(rate > 0.2, "se3dif success rate {rate}");
+    assert!(records.iter().all(|r| r["measurements"]["hand_object_distance"].is_number()));
+}

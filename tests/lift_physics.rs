@@ -1,0 +1,70 @@
+//! The `lift` protocol against Coulomb friction: a box of mass m and friction μ squeezed with F
+//! per finger stays when m·g < 2μF and slips when m·g > 2μF. The test runs the protocol's own
+//! physics and stages up to the static hold after gravity comes on (the later lift and shake
+//! add their accelerations to g), bisects m, and compares the boundary with 2μF/g.
+
+use mjgrasp::geometry::decomposition::Decomposition;
+use mjgrasp::geometry::pose::Pose;
+use mjgrasp::inputs::acronym::MassProperties;
+use mjgrasp::scene::{ObjectModel, scene_xml};
+use mjgrasp::sim::protocol::{Protocol, Stage};
+use mjgrasp::sim::trial::run_trial;
+use mjgrasp::sim::world::World;
+use nalgebra::{Matrix3, Vector3};
+
+const HALF: [f64; 3] = [0.02, 0.03, 0.03];
+
+fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
+    let corners: Vec<[f64; 3]> = (0..8)
+        .map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] }))
+        .collect();
+    let [x, y, z] = HALF.map(|h| 2.0 * h);
+    let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (mass / 12.0);
+    let hulls = Decomposition { hulls: vec![corners] };
+    let mass_properties = MassProperties { mass, com: [0.0; 3], inertia };
+    let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass_properties, friction, visual_mesh_file: None };
+    let world = World::from_xml(&scene_xml(&object, protocol, &Pose::identity())).unwrap();
+    let mut data = world.new_data();
+    // From above (approach −z, so the palm cannot carry the box), fingers closing along x
+    // across the 4 cm side, the palm bar 4 mm above the box.
+    let grasp = Pose::new(Vector3::new(0.0, 0.0, 0.1), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
+    let outcome = run_trial(&world, &mut data, protocol, &grasp);
+    let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
+    assert!(!matches!(stage, Some("sim_error" | "start_penetration" | "nothing_grasped")), "{outcome:?}");
+    outcome.success
+}
+
+/// The `lift` preset cut after its first hold with gravity on.
+fn static_lift(grip_force: f64) -> Protocol {
+    let mut protocol = Protocol::preset("lift").unwrap();
+    let hold = protocol.stages.iter().position(|s| matches!(s, Stage::Hold { .. })).unwrap();
+    protocol.stages.truncate(hold + 1);
+    protocol.stages[hold] = Stage::Hold { duration: 1.0 };
+    protocol.grip_force = grip_force;
+    protocol
+}
+
+fn boundary(friction: f64, grip_force: f64) -> f64 {
+    let protocol = static_lift(grip_force);
+    let predicted = 2.0 * friction * grip_force / 9.81;
+    let (mut lo, mut hi) = (0.5 * predicted, 1.5 * predicted);
+    assert!(box_holds(lo, friction, &protocol), "half the limit mass slips");
+    assert!(!box_holds(hi, friction, &protocol), "1.5× the limit mass holds");
+    for _ in 0..8 {
+        let mid = 0.5 * (lo + hi);
+        if box_holds(mid, friction, &protocol) { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn slip_boundary_matches_coulomb_within_five_percent() {
+    for (friction, force) in [(0.5, 10.0), (1.0, 5.0)] {
+        let predicted = 2.0 * friction * force / 9.81;
+        let simulated = boundary(friction, force);
+        let error = (simulated / predicted - 1.0).abs();
+        eprintln!("μ {friction}, F {force} N: slip at m = {simulated:.4} kg, 2μF/g = {predicted:.4} kg ({:.1} %)", 100.0 * error);
+        assert!(error < 0.05, "boundary {simulated} kg vs {predicted} kg");
+    }
+}
+
