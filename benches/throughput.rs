@@ -1,0 +1,65 @@
+//! `cargo bench`: grasps per second on the ACRONYM sample mug (or the demo mug when the dev set
+//! is absent) for every protocol, on 1 and 2 threads, with steps per grasp and µs per mj_step.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
+use mjgrasp::inputs::acronym::AcronymObject;
+use mjgrasp::object::PreparedObject;
+use mjgrasp::sim::protocol::{PRESETS, Protocol};
+use mjgrasp::sim::trial::run_trial;
+use rayon::prelude::*;
+
+const GRASPS: usize = 200;
+
+fn mug() -> (PathBuf, PathBuf) {
+    let root = std::env::var_os("MJGRASP_ACRONYM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
+    let h5 = root.join("grasps/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
+    if h5.is_file() {
+        return (h5, root);
+    }
+    let demo = std::env::temp_dir().join("mjgrasp-bench-demo");
+    mjgrasp::demo::write_demo_dataset(&demo, GRASPS, 0).expect("demo data set");
+    (demo.join("grasps/Mug_demo_mug_1.0.h5"), demo)
+}
+
+/// (seconds, total steps) for the first `GRASPS` grasps on `threads` threads.
+fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u64) {
+    let world = object.world(protocol).expect("scene compiles");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let grasps = &object.source.grasps[..GRASPS.min(object.source.grasps.len())];
+    let start = Instant::now();
+    let steps: u64 = pool.install(|| {
+        grasps
+            .par_iter()
+            .map_init(|| world.new_data(), |data, g| run_trial(&world, data, protocol, g).steps)
+            .sum()
+    });
+    (start.elapsed().as_secs_f64(), steps)
+}
+
+fn main() {
+    let (h5, root) = mug();
+    let source = AcronymObject::read(&h5, &root).expect("mug h5");
+    let object = PreparedObject::load(source, &DecompositionParams::default(), default_cache_dir().as_deref()).expect("mug");
+    println!("object {} ({} hulls), {} grasps per measurement", object.source.name, object.hulls.hulls.len(), GRASPS);
+    println!("{:<9} {:>12} {:>12} {:>8} {:>11} {:>11}", "protocol", "grasps/s 1t", "grasps/s 2t", "speed-up", "steps/grasp", "µs/mj_step");
+    for name in PRESETS {
+        let protocol = Protocol::preset(name).unwrap();
+        let (t1, steps) = run(&object, &protocol, 1);
+        let (t2, _) = run(&object, &protocol, 2);
+        let n = GRASPS as f64;
+        println!(
+            "{:<9} {:>12.1} {:>12.1} {:>8.2} {:>11.0} {:>11.1}",
+            name,
+            n / t1,
+            n / t2,
+            t1 / t2,
+            steps as f64 / n,
+            1e6 * t1 / steps as f64
+        );
+    }
+}
