@@ -22,6 +22,8 @@ impl Cone {
 pub struct Physics {
     /// Integration step, s.
     pub timestep: f64,
+    /// MuJoCo steps per protocol (control) step; stage step counts are control steps.
+    pub substeps: u32,
     pub cone: Cone,
     /// Contact dimensionality: 3 = sliding friction, 4 = plus torsional (soft finger).
     pub condim: u32,
@@ -39,6 +41,13 @@ pub struct Physics {
     pub weld_solref: [f64; 2],
     /// Actuator limit of each finger motor, N.
     pub max_finger_force: f64,
+}
+
+impl Physics {
+    /// Duration of one protocol (control) step, s.
+    pub fn control_dt(&self) -> f64 {
+        self.timestep * self.substeps as f64
+    }
 }
 
 /// How the fingers are driven.

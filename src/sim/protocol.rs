@@ -102,9 +102,9 @@ impl Protocol {
         serde_json::from_str(&text).with_context(|| format!("{}: not a valid protocol", path.display()))
     }
 
-    /// Simulation steps of the stages with a fixed length (closing may stop early).
+    /// Protocol steps of the stages with a fixed length (closing may stop early).
     pub fn max_steps(&self) -> u64 {
-        let dt = self.physics.timestep;
+        let dt = self.physics.control_dt();
         let secs = |t: f64| (t / dt).round() as u64;
         self.stages
             .iter()
@@ -130,6 +130,7 @@ impl Protocol {
 fn grasp_physics() -> Physics {
     Physics {
         timestep: 0.001,
+        substeps: 1,
         cone: Cone::Elliptic,
         condim: 4,
         solref: [0.004, 1.0],
@@ -234,17 +235,20 @@ fn se3dif() -> Protocol {
                       z = 0.9, success = hand origin within 0.3 m of the object origin at step 700."
             .into(),
         physics: Physics {
-            timestep: 0.004,
+            // 250 Hz control as in Isaac Gym, integrated in two 2 ms MuJoCo steps: at 4 ms the
+            // stiffest stable contact (solref ≥ 2·dt) lets 100 N throw the object out.
+            timestep: 0.002,
+            substeps: 2,
             cone: Cone::Pyramidal,
             condim: 3,
-            solref: [0.008, 1.0],
+            solref: [0.004, 1.0],
             solimp: [0.95, 0.99, 0.001],
             impratio: 1.0,
             torsional_friction: 0.0,
             rolling_friction: 0.0,
             finger_damping: 2.0,
             finger_drive: FingerDrive::Motor,
-            weld_solref: [0.008, 1.0],
+            weld_solref: [0.004, 1.0],
             max_finger_force: 200.0,
         },
         grip_force: 0.6,

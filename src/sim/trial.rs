@@ -143,7 +143,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
     }
 
     fn run_stage(&mut self, stage: &Stage) -> StageResult {
-        let dt = self.protocol.physics.timestep;
+        let dt = self.protocol.physics.control_dt();
         let steps_for = |seconds: f64| (seconds / dt).round() as u64;
         let base = self.base;
         match stage {
@@ -294,7 +294,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         }
     }
 
-    /// One simulation step with the hand target at `target`.
+    /// One protocol step (`substeps` MuJoCo steps) with the hand target at `target`.
     fn step(&mut self, target: &Pose) -> StageResult {
         let ids = &self.world.ids;
         let t = target.translation.vector;
@@ -308,7 +308,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             FingerDrive::Motor => -self.force,
             FingerDrive::ForceLimitedPosition { speed, overshoot, .. } => match self.close_started {
                 Some(start) => {
-                    let elapsed = (self.steps - start) as f64 * self.protocol.physics.timestep;
+                    let elapsed = (self.steps - start) as f64 * self.protocol.physics.control_dt();
                     (OPEN_WIDTH - speed * elapsed).max(-overshoot)
                 }
                 None => OPEN_WIDTH,
@@ -319,7 +319,9 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             ctrl[ids.actuators[i]] = command + hold.map_or(0.0, |h| h[i]);
         }
         self.data.xfrc_applied_mut()[ids.object_body] = [0.0, 0.0, -self.world.object_mass * self.gravity, 0.0, 0.0, 0.0];
-        self.data.step();
+        for _ in 0..self.protocol.physics.substeps {
+            self.data.step();
+        }
         self.steps += 1;
         self.check_stable()
     }
