@@ -101,26 +101,6 @@ impl Protocol {
         let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read protocol file", path.display()))?;
         serde_json::from_str(&text).with_context(|| format!("{}: not a valid protocol", path.display()))
     }
-
-    /// Protocol steps of the stages with a fixed length (closing may stop early).
-    pub fn max_steps(&self) -> u64 {
-        let dt = self.physics.control_dt();
-        let secs = |t: f64| (t / dt).round() as u64;
-        self.stages
-            .iter()
-            .map(|s| match s {
-                Stage::Close { max_time, .. } => secs(*max_time),
-                Stage::GravityOn { .. } => 0,
-                Stage::Lift { duration, .. } | Stage::Hold { duration } => secs(*duration),
-                Stage::ShakeTranslate { frequency, cycles, .. } | Stage::ShakeRotate { frequency, cycles, .. } => {
-                    secs(cycles / frequency)
-                }
-                Stage::Squeeze { steps, .. } | Stage::RampForce { steps, .. } | Stage::AttractTo { steps, .. } => {
-                    *steps as u64
-                }
-            })
-            .sum()
-    }
 }
 
 /// Contact settings shared by `acronym` and `lift`: stiff enough that the 2–200 g ACRONYM
