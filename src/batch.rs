@@ -141,7 +141,7 @@ fn check_same_run(existing: &[GraspRecord], options: &EvalOptions, path: &Path) 
     Ok(())
 }
 
-type ObjectIdentity = (String, String, Option<crate::object::GeometryStats>);
+type ObjectIdentity = (String, String, crate::object::GeometryStats);
 
 
 /// Evaluates the grasps of one object that are not yet in `done`, appending their records.
@@ -175,7 +175,7 @@ fn evaluate_object(
     };
     let grasps = &object.source.grasps;
     if todo.is_empty() {
-        return Ok((name, class, Some(object.geometry)));
+        return Ok((name, class, object.geometry));
     }
     let labels = object.source.labels.as_deref();
     for batch in todo.chunks(WRITE_BATCH) {
@@ -196,7 +196,7 @@ fn evaluate_object(
         writer.write_batch(&records)?;
         fresh.extend(records);
     }
-    Ok((name, class, Some(object.geometry)))
+    Ok((name, class, object.geometry))
 }
 
 /// Grasp rows to evaluate: all, or a seeded random subset of `sample`, in input order.

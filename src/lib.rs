@@ -4,6 +4,7 @@
 //! (poses, decomposition) → [`scene`] (MJCF) → [`sim`] (protocol stages) → [`batch`] (parallel
 //! runs) → [`report`] (records, summaries, label agreement). [`demo`] makes the bundled objects.
 
+pub mod atomic;
 pub mod batch;
 pub mod demo;
 pub mod geometry;

@@ -112,11 +112,8 @@ fn read_cached(path: &Path) -> Option<Decomposition> {
 fn write_cached(path: &Path, decomposition: &Decomposition) -> Result<()> {
     let dir = path.parent().expect("cache file has a directory");
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create cache directory", dir.display()))?;
-    // Write then rename, so a killed run never leaves a truncated cache entry.
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, serde_json::to_vec(decomposition)?)
-        .with_context(|| format!("{}: cannot write cache entry", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write cache entry", path.display()))
+    // Atomic, so a killed run never leaves a truncated cache entry.
+    crate::atomic::write_atomic(path, &serde_json::to_vec(decomposition)?)
 }
 
 /// Default cache folder: `$MJGRASP_CACHE`, else `$XDG_CACHE_HOME/mjgrasp`, else `~/.cache/mjgrasp`.

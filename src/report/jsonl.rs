@@ -35,28 +35,27 @@ pub struct RecordWriter {
 impl RecordWriter {
     /// Opens `path` for appending, first rewriting it to hold exactly `kept` (drops a torn line).
     pub fn resume(path: &Path, kept: &[GraspRecord]) -> Result<Self> {
-        let tmp = path.with_extension("jsonl.tmp");
-        {
-            let mut out = BufWriter::new(File::create(&tmp).with_context(|| format!("{}: cannot write", tmp.display()))?);
-            for r in kept {
-                serde_json::to_writer(&mut out, r)?;
-                out.write_all(b"\n")?;
-            }
-            out.flush()?;
-        }
-        std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
+        let mut bytes = Vec::new();
+        encode(kept, &mut bytes)?;
+        crate::atomic::write_atomic(path, &bytes)?;
         let file = OpenOptions::new().append(true).open(path).with_context(|| format!("{}: cannot append", path.display()))?;
         Ok(Self { out: BufWriter::new(file) })
     }
 
     pub fn write_batch(&mut self, records: &[GraspRecord]) -> Result<()> {
-        for r in records {
-            serde_json::to_writer(&mut self.out, r)?;
-            self.out.write_all(b"\n")?;
-        }
+        encode(records, &mut self.out)?;
         self.out.flush()?;
         Ok(())
     }
+}
+
+/// One JSON line per record.
+fn encode(records: &[GraspRecord], out: &mut impl Write) -> Result<()> {
+    for r in records {
+        serde_json::to_writer(&mut *out, r)?;
+        out.write_all(b"\n")?;
+    }
+    Ok(())
 }
 
 pub fn keys(records: &[GraspRecord]) -> HashSet<RecordKey> {

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::DecompositionParams;
@@ -33,7 +33,7 @@ pub struct ObjectSummary {
     pub class: String,
     #[serde(flatten)]
     pub tally: Tally,
-    pub geometry: Option<GeometryStats>,
+    pub geometry: GeometryStats,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -81,7 +81,7 @@ impl Tally {
 impl RunSummary {
     /// Writes the summary as pretty JSON, atomically (temporary file, then rename).
     pub fn write(&self, path: &Path) -> Result<()> {
-        write_atomic(path, &serde_json::to_vec_pretty(self)?)
+        crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(self)?)
     }
 
     /// A few lines for the terminal.
@@ -106,10 +106,4 @@ impl RunSummary {
         }
         out
     }
-}
-
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("{}: cannot write", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))
 }
