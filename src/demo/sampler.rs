@@ -8,6 +8,7 @@ use rand::Rng;
 
 use crate::geometry::pose::Pose;
 use crate::inputs::mesh::TriMesh;
+use crate::scene::open_hand_boxes;
 use crate::sim::trial::OPEN_WIDTH;
 
 /// Half-angle of the accepted friction cone (μ ≈ 0.5).
@@ -56,13 +57,7 @@ fn hand_pose(centre: Vector3<f64>, axis: Vector3<f64>, spin: f64, depth: f64) ->
 
 /// Whether any mesh vertex or triangle centre lies inside the open hand's boxes.
 fn open_hand_overlaps(mesh: &TriMesh, pose: &Pose) -> bool {
-    // (centre, half size) of palm, palm bar and both open fingers, from mjcf/franka_hand.xml.
-    const BOXES: [([f64; 3], [f64; 3]); 4] = [
-        ([0.0, 0.0, 0.0163], [0.1004, 0.0316, 0.0422]),
-        ([0.0, 0.0, 0.0622], [0.1, 0.0175, 0.0038]),
-        ([0.0526, 0.0, 0.0891], [0.0126, 0.0105, 0.0231]),
-        ([-0.0526, 0.0, 0.0891], [0.0126, 0.0105, 0.0231]),
-    ];
+    let boxes = open_hand_boxes();
     let inverse = pose.inverse();
     let centres = mesh.triangles.iter().map(|t| {
         let [a, b, c] = t.map(|i| Vector3::from(mesh.vertices[i as usize]));
@@ -70,7 +65,7 @@ fn open_hand_overlaps(mesh: &TriMesh, pose: &Pose) -> bool {
     });
     mesh.vertices.iter().map(|v| Vector3::from(*v)).chain(centres).any(|v| {
         let local = inverse.transform_point(&v.into());
-        BOXES.iter().any(|(c, h)| (0..3).all(|i| (local[i] - c[i]).abs() < h[i]))
+        boxes.iter().any(|(c, h)| (0..3).all(|i| (local[i] - c[i]).abs() < h[i]))
     })
 }
 
@@ -129,6 +124,13 @@ mod tests {
     use super::*;
     use crate::demo::shapes::box_mesh;
     use rand::SeedableRng;
+
+    #[test]
+    fn hand_boxes_come_from_the_mjcf() {
+        let boxes = open_hand_boxes();
+        assert_eq!(boxes.len(), 4, "palm, palm bar and two fingers");
+        assert!(boxes.contains(&([0.0526, 0.0, 0.0891], [0.0126, 0.0105, 0.0231])));
+    }
 
     #[test]
     fn box_grasps_close_across_the_box_without_overlap() {

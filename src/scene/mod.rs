@@ -19,6 +19,22 @@ use crate::sim::protocol::Protocol;
 
 const HAND_TEMPLATE: &str = include_str!("../../mjcf/franka_hand.xml");
 
+/// The hand's collision boxes with the fingers open, as (centre, half size) in the hand frame,
+/// read from `mjcf/franka_hand.xml` so that no other copy of its dimensions exists.
+pub fn open_hand_boxes() -> Vec<([f64; 3], [f64; 3])> {
+    let attribute = |line: &str, name: &str| -> [f64; 3] {
+        let start = line.find(&format!(" {name}=\"")).expect("hand box has the attribute") + name.len() + 3;
+        let value = &line[start..start + line[start..].find('"').expect("attribute is closed")];
+        let numbers: Vec<f64> = value.split_whitespace().map(|v| v.parse().expect("numeric attribute")).collect();
+        [numbers[0], numbers[1], numbers[2]]
+    };
+    HAND_TEMPLATE
+        .lines()
+        .filter(|line| line.contains("<geom") && line.contains("type=\"box\""))
+        .map(|line| (attribute(line, "pos"), attribute(line, "size")))
+        .collect()
+}
+
 /// The object as the simulator sees it.
 pub struct ObjectModel<'a> {
     pub name: &'a str,
