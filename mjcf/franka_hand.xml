@@ -1,6 +1,8 @@
 <!-- Franka hand from primitives, in ACRONYM's "panda" gripper frame: origin at the flange,
      +z approach, fingers slide along ±x. Dimensions from ACRONYM's collision mesh and
-     franka_description (see docs/protocol.md). The scene generator replaces @NAME@ tokens.
+     franka_description (see docs/protocol.md). Each finger touches with its pad only
+     (inner face at x = ±q for z 0.0946…0.1122, y ±0.0087); below it the finger slopes
+     back to x = ±(q + 0.0151) at z 0.0768, as in the collision mesh. The scene generator replaces @NAME@ tokens.
      Joint values are the opening of each finger (0 closed … 0.04 open); `ref` makes the
      written geometry the open state. -->
 <body name="hand" pos="@HAND_POS@" quat="@HAND_QUAT@" gravcomp="1">
@@ -11,12 +13,16 @@
   <site name="tcp" pos="0 0 0.1034" size="0.003"/>
   <body name="finger_left" gravcomp="1">
     <joint name="finger_left" type="slide" axis="1 0 0" ref="0.04" range="0 0.04" damping="@FINGER_DAMPING@"/>
-    <inertial pos="0.0526 0 0.0891" mass="0.015" diaginertia="2.3e-6 2.3e-6 1.0e-6"/>
-    <geom name="finger_left" class="finger" type="box" pos="0.0526 0 0.0891" size="0.0126 0.0105 0.0231"/>
+    <inertial pos="0.052 0 0.095" mass="0.015" diaginertia="2.3e-6 2.3e-6 1.0e-6"/>
+    <geom name="pad_left" class="finger" type="box" pos="0.04715 0 0.1034" size="0.00715 0.0087 0.0088"/>
+    <geom name="slope_left" class="finger" type="box" pos="0.0514 0 0.0889" euler="0 -0.7034 0" size="0.005 0.0087 0.01167"/>
+    <geom name="body_left" class="finger" type="box" pos="0.06015 0 0.0857" size="0.00505 0.0105 0.0089"/>
   </body>
   <body name="finger_right" gravcomp="1">
     <joint name="finger_right" type="slide" axis="-1 0 0" ref="0.04" range="0 0.04" damping="@FINGER_DAMPING@"/>
-    <inertial pos="-0.0526 0 0.0891" mass="0.015" diaginertia="2.3e-6 2.3e-6 1.0e-6"/>
-    <geom name="finger_right" class="finger" type="box" pos="-0.0526 0 0.0891" size="0.0126 0.0105 0.0231"/>
+    <inertial pos="-0.052 0 0.095" mass="0.015" diaginertia="2.3e-6 2.3e-6 1.0e-6"/>
+    <geom name="pad_right" class="finger" type="box" pos="-0.04715 0 0.1034" size="0.00715 0.0087 0.0088"/>
+    <geom name="slope_right" class="finger" type="box" pos="-0.0514 0 0.0889" euler="0 0.7034 0" size="0.005 0.0087 0.01167"/>
+    <geom name="body_right" class="finger" type="box" pos="-0.06015 0 0.0857" size="0.00505 0.0105 0.0089"/>
   </body>
 </body>

@@ -31,6 +31,7 @@ def main():
     ap.add_argument("--base", default="acronym")
     ap.add_argument("--sample", type=int, default=150)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--eval-args", default="", help="extra `mjgrasp eval` flags, e.g. '--vhacd-concavity 0.005'")
     ap.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "mjgrasp"))
     ap.add_argument("variants", nargs="*", default=[""])
     args = ap.parse_args()
@@ -42,7 +43,7 @@ def main():
             json.dump(protocol, open(pfile, "w"))
             out = os.path.join(tmp, "out")
             subprocess.run([args.binary, "eval", "--dataset", args.dataset, "--protocol-file", pfile,
-                            "--sample", str(args.sample), "--seed", str(args.seed), "--out", out, "--quiet"],
+                            "--sample", str(args.sample), "--seed", str(args.seed), "--out", out, "--quiet", *args.eval_args.split()],
                            check=True, stdout=subprocess.DEVNULL)
             summary = json.load(open(os.path.join(out, "summary.json")))
         cells = []

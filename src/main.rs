@@ -69,11 +69,32 @@ struct EvalArgs {
     /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
     #[arg(long)]
     cache: Option<PathBuf>,
+    #[command(flatten)]
+    decomposition: DecompositionArgs,
     /// No per-object progress lines.
     #[arg(long)]
     quiet: bool,
     /// ACRONYM files to evaluate [default: all grasps/*.h5 under --dataset].
     objects: Vec<PathBuf>,
+}
+
+/// V-HACD settings (recorded in the summary).
+#[derive(clap::Args)]
+struct DecompositionArgs {
+    /// Voxel resolution along the object's longest side.
+    #[arg(long, default_value_t = DecompositionParams::default().resolution)]
+    vhacd_resolution: u32,
+    /// Concavity tolerated per hull, as a fraction of the bounding-box diagonal.
+    #[arg(long, default_value_t = DecompositionParams::default().concavity)]
+    vhacd_concavity: f64,
+    #[arg(long, default_value_t = DecompositionParams::default().max_hulls)]
+    max_hulls: u32,
+}
+
+impl DecompositionArgs {
+    fn params(&self) -> DecompositionParams {
+        DecompositionParams { resolution: self.vhacd_resolution, concavity: self.vhacd_concavity, max_hulls: self.max_hulls }
+    }
 }
 
 #[derive(clap::Args)]
@@ -120,7 +141,7 @@ fn run(cli: Cli) -> Result<()> {
                 sample: args.sample,
                 out_dir: args.out,
                 cache_dir: args.cache.or_else(default_cache_dir),
-                decomposition: DecompositionParams::default(),
+                decomposition: args.decomposition.params(),
                 quiet: args.quiet,
             };
             let summary = evaluate(&options)?;

@@ -13,8 +13,8 @@ use crate::sim::trial::OPEN_WIDTH;
 
 /// Half-angle of the accepted friction cone (μ ≈ 0.5).
 const CONE: f64 = 0.45;
-/// Pad-centre depths along the approach axis, hand frame (pads span z 0.066–0.112).
-const DEPTH: (f64, f64) = (0.085, 0.105);
+/// Grasp-centre depths along the approach axis, hand frame (the pads span z 0.0946–0.1122).
+const DEPTH: (f64, f64) = (0.097, 0.108);
 
 pub fn sample_grasps(mesh: &TriMesh, count: usize, rng: &mut impl Rng) -> Vec<Pose> {
     let areas: Vec<f64> = mesh.triangles.iter().map(|t| normal_and_area(mesh, t).1).collect();
@@ -128,8 +128,8 @@ mod tests {
     #[test]
     fn hand_boxes_come_from_the_mjcf() {
         let boxes = open_hand_boxes();
-        assert_eq!(boxes.len(), 4, "palm, palm bar and two fingers");
-        assert!(boxes.contains(&([0.0526, 0.0, 0.0891], [0.0126, 0.0105, 0.0231])));
+        assert_eq!(boxes.len(), 6, "palm, palm bar, and pad and body of each finger");
+        assert!(boxes.contains(&([0.04715, 0.0, 0.1034], [0.00715, 0.0087, 0.0088])));
     }
 
     #[test]

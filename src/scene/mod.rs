@@ -19,8 +19,9 @@ use crate::sim::protocol::Protocol;
 
 const HAND_TEMPLATE: &str = include_str!("../../mjcf/franka_hand.xml");
 
-/// The hand's collision boxes with the fingers open, as (centre, half size) in the hand frame,
-/// read from `mjcf/franka_hand.xml` so that no other copy of its dimensions exists.
+/// The hand's axis-aligned collision boxes with the fingers open, as (centre, half size) in the
+/// hand frame, read from `mjcf/franka_hand.xml` so that no other copy of its dimensions exists.
+/// (The tilted slope boxes between pad and finger body are left out.)
 pub fn open_hand_boxes() -> Vec<([f64; 3], [f64; 3])> {
     let attribute = |line: &str, name: &str| -> [f64; 3] {
         let start = line.find(&format!(" {name}=\"")).expect("hand box has the attribute") + name.len() + 3;
@@ -30,7 +31,7 @@ pub fn open_hand_boxes() -> Vec<([f64; 3], [f64; 3])> {
     };
     HAND_TEMPLATE
         .lines()
-        .filter(|line| line.contains("<geom") && line.contains("type=\"box\""))
+        .filter(|line| line.contains("<geom") && line.contains("type=\"box\"") && !line.contains("euler="))
         .map(|line| (attribute(line, "pos"), attribute(line, "size")))
         .collect()
 }
@@ -53,7 +54,8 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, hand_pose: &Pose) ->
     let pos = hand_pose.translation.vector;
     let pos = format!("{} {} {}", pos.x, pos.y, pos.z);
     let quat = mj_quat(&hand_pose.rotation).map(|v| v.to_string()).join(" ");
-    let friction = format!("{} {} {}", object.friction, p.torsional_friction, p.rolling_friction);
+    let sliding = p.sliding_friction.unwrap_or(object.friction);
+    let friction = format!("{sliding} {} {}", p.torsional_friction, p.rolling_friction);
     let contact = format!(
         "solref=\"{} {}\" solimp=\"{} {} {}\" condim=\"{}\" friction=\"{friction}\"",
         p.solref[0], p.solref[1], p.solimp[0], p.solimp[1], p.solimp[2], p.condim

@@ -31,6 +31,9 @@ pub struct Physics {
     pub solref: [f64; 2],
     pub solimp: [f64; 3],
     pub impratio: f64,
+    /// Sliding friction coefficient for every contact; `None` takes the object's
+    /// (`object/friction` of the h5, ACRONYM's 1.0).
+    pub sliding_friction: Option<f64>,
     /// Torsional friction coefficient, m (torque per unit normal force).
     pub torsional_friction: f64,
     pub rolling_friction: f64,

@@ -116,6 +116,7 @@ fn grasp_physics() -> Physics {
         solref: [0.004, 1.0],
         solimp: [0.95, 0.99, 0.001],
         impratio: 1.0,
+        sliding_friction: None,
         torsional_friction: 0.02,
         rolling_friction: 0.0001,
         finger_damping: 200.0,
@@ -176,6 +177,7 @@ fn lift() -> Protocol {
         // in the hand and one above slips (tests/lift_physics.rs).
         physics: Physics {
             impratio: 10.0,
+            timestep: 0.002,
             // Critical damping of the servo on a 15 g finger: 2·sqrt(kp·m).
             finger_damping: 17.0,
             finger_drive: FingerDrive::ForceLimitedPosition { speed: 0.1, kp: 5000.0, overshoot: 0.02 },
@@ -224,6 +226,7 @@ fn se3dif() -> Protocol {
             solref: [0.004, 1.0],
             solimp: [0.95, 0.99, 0.001],
             impratio: 1.0,
+            sliding_friction: None,
             torsional_friction: 0.0,
             rolling_friction: 0.0,
             finger_damping: 2.0,
