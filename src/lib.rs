@@ -9,6 +9,7 @@ pub mod batch;
 pub mod demo;
 pub mod geometry;
 pub mod inputs;
+pub mod metrics;
 pub mod object;
 pub mod report;
 pub mod scene;
