@@ -35,7 +35,8 @@ fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u6
     let steps: u64 = pool.install(|| {
         grasps
             .par_iter()
-            .map_init(|| world.new_data(), |data, g| run_trial(&world, data, protocol, g).steps)
+            .enumerate()
+            .map_init(|| world.new_data(), |data, (i, g)| run_trial(&world, data, protocol, g, i as u64).steps)
             .sum()
     });
     (start.elapsed().as_secs_f64(), steps)
@@ -60,6 +61,25 @@ fn main() {
             t1 / t2,
             steps as f64 / n,
             1e6 * t1 / steps as f64
+        );
+    }
+    // The analytics' share: the same trials with and without them, one thread.
+    println!("\n{:<9} {:>14} {:>14} {:>16}", "protocol", "ms/grasp sim", "ms/grasp +qual", "analytics share");
+    for name in PRESETS {
+        let protocol = Protocol::preset(name).unwrap();
+        if protocol.quality.is_none() {
+            continue;
+        }
+        let without = Protocol { quality: None, ..protocol.clone() };
+        let (t_without, _) = run(&object, &without, 1);
+        let (t_with, _) = run(&object, &protocol, 1);
+        let n = GRASPS as f64;
+        println!(
+            "{:<9} {:>14.2} {:>14.2} {:>15.1}%",
+            name,
+            1e3 * t_without / n,
+            1e3 * t_with / n,
+            100.0 * (t_with - t_without) / t_without
         );
     }
 }

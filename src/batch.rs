@@ -185,7 +185,7 @@ fn evaluate_object(
                 .map_init(
                     || world.new_data(),
                     |data, &i| {
-                        let outcome = run_trial(&world, data, &options.protocol, &grasps[i]);
+                        let outcome = run_trial(&world, data, &options.protocol, &grasps[i], grasp_seed(options.seed, &name, i));
                         let label = labels.map(|l| l[i]);
                         let score = scores.as_ref().map(|s: &Vec<f64>| s[i]);
                         GraspRecord::from_outcome(outcome, &context, i, label, score)
@@ -197,6 +197,14 @@ fn evaluate_object(
         fresh.extend(records);
     }
     Ok((name, class, object.geometry))
+}
+
+/// The seed of one grasp's trial: from the run seed, the object and the row, so that a grasp
+/// draws the same perturbations whatever else runs, on any thread, resumed or not.
+pub fn grasp_seed(run_seed: u64, object: &str, grasp_index: usize) -> u64 {
+    use sha2::{Digest, Sha256};
+    let digest = Sha256::new().chain_update(run_seed.to_le_bytes()).chain_update(object.as_bytes()).chain_update((grasp_index as u64).to_le_bytes()).finalize();
+    u64::from_le_bytes(digest[..8].try_into().expect("8 bytes"))
 }
 
 /// Grasp rows to evaluate: all, or a seeded random subset of `sample`, in input order.

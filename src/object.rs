@@ -57,6 +57,7 @@ impl PreparedObject {
             name: &self.source.name,
             hulls: &self.hulls,
             mass: &self.mass,
+            volume: self.geometry.mesh_volume,
             friction: self.source.friction,
             visual_mesh_file,
         }

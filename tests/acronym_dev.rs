@@ -50,3 +50,34 @@ fn se3dif_protocol_runs_on_the_mug() {
     assert!(rate > 0.0, "se3dif held no grasp of the mug");
     assert!(records.iter().all(|r| r["measurements"]["hand_object_distance"].is_number()));
 }
+
+#[test]
+fn thesis_protocol_gives_table_3_1_numbers_on_the_mug() {
+    let Some((summary, records)) = run("thesis", "30") else { return };
+    for r in &records {
+        let k = r["k"].as_f64().unwrap();
+        assert!((0.4..=0.8).contains(&k), "k {k}");
+        assert!(r["quality"].is_object(), "se3dif reaches step 700 for every grasp: {r}");
+        if r["success"] == true {
+            assert!(r["robust"].is_boolean());
+            assert!(r["steps"] == 3500 || r["robust_failed_stage"] == "sim_error", "{r}");
+        } else {
+            assert!(r["robust"].is_null());
+        }
+    }
+    let total = &summary["total"];
+    let (robust, closure) = (&total["robustness"], &total["force_closure"]);
+    let success = total["success_rate"].as_f64().unwrap();
+    eprintln!(
+        "thesis on the mug, 30 grasps: success {:.1} %, robust abs {:.1} % rel {:.1} %, FC abs {:.1} % rel {:.1} % (published rule rel {:.1} %)",
+        100.0 * success,
+        100.0 * robust["absolute"].as_f64().unwrap(),
+        100.0 * robust["relative"].as_f64().unwrap(),
+        100.0 * closure["absolute"].as_f64().unwrap(),
+        100.0 * closure["relative"].as_f64().unwrap(),
+        100.0 * closure["published_relative"].as_f64().unwrap()
+    );
+    assert!(success > 0.2, "the se3dif part holds too few mug grasps: {success}");
+    assert!(robust["absolute"].as_f64().unwrap() <= success);
+    assert!(closure["absolute"].as_f64().unwrap() <= success);
+}

@@ -6,8 +6,12 @@ mod common;
 use common::{demo_dataset, mjgrasp, read_jsonl, stderr};
 
 fn eval(dataset: &std::path::Path, out: &std::path::Path, threads: &str, extra: &[&str]) {
+    eval_protocol("lift", dataset, out, threads, extra);
+}
+
+fn eval_protocol(protocol: &str, dataset: &std::path::Path, out: &std::path::Path, threads: &str, extra: &[&str]) {
     let mut args = vec![
-        "eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "lift", "--threads", threads,
+        "eval", "--dataset", dataset.to_str().unwrap(), "--protocol", protocol, "--threads", threads,
         "--seed", "7", "--out", out.to_str().unwrap(), "--quiet",
     ];
     args.extend_from_slice(extra);
@@ -77,4 +81,26 @@ fn exported_scene_loads_in_mujoco() {
     assert_eq!(model.ffi().nbody, 6);
     let out_of_range = mjgrasp(&["scene", h5.to_str().unwrap(), "--grasp", "99", "--out", out.to_str().unwrap()]);
     assert!(stderr(&out_of_range).contains("grasp 99 does not exist"));
+}
+
+#[test]
+fn full_protocol_perturbs_and_analyses_deterministically() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 4);
+    let (one, two) = (dir.path().join("t1"), dir.path().join("t2"));
+    eval_protocol("full", &dataset, &one, "1", &[]);
+    eval_protocol("full", &dataset, &two, "2", &[]);
+    let a = std::fs::read(one.join("grasps.jsonl")).unwrap();
+    assert_eq!(a, std::fs::read(two.join("grasps.jsonl")).unwrap(), "perturbations or analytics depend on threads");
+    let records = read_jsonl(&one.join("grasps.jsonl"));
+    assert!(records.iter().any(|r| r["robust"] == true), "no demo grasp survived the perturbations");
+    for r in &records {
+        assert_eq!(r["protocol"], "full");
+        assert_eq!(r["robust"].is_boolean(), r["success"] == true, "robustness runs exactly after successes: {r}");
+        if r["success"] == true {
+            let q = &r["quality"];
+            assert!(q["contacts"].as_u64().unwrap() >= 2, "a held grasp has contacts: {q}");
+            assert!(q["sigma_min"].as_f64().unwrap().is_finite());
+        }
+    }
 }

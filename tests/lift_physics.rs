@@ -22,13 +22,13 @@ fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
     let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (mass / 12.0);
     let hulls = Decomposition { hulls: vec![corners] };
     let mass_properties = MassProperties { mass, com: [0.0; 3], inertia };
-    let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass_properties, friction, visual_mesh_file: None };
+    let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass_properties, volume: x * y * z, friction, visual_mesh_file: None };
     let world = World::from_xml(&scene_xml(&object, protocol, &Pose::identity())).unwrap();
     let mut data = world.new_data();
     // From above (approach −z, so the palm cannot carry the box), fingers closing along x
     // across the 4 cm side, the palm bar 4 mm above the box.
     let grasp = Pose::new(Vector3::new(0.0, 0.0, 0.1), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
-    let outcome = run_trial(&world, &mut data, protocol, &grasp);
+    let outcome = run_trial(&world, &mut data, protocol, &grasp, 0);
     let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
     assert!(!matches!(stage, Some("sim_error" | "start_penetration" | "nothing_grasped")), "{outcome:?}");
     outcome.success

@@ -38,3 +38,29 @@ impl Contact {
         }
     }
 }
+
+/// Merges contacts closer than `distance` whose normals differ by less than `angle` (rad) into
+/// one at their force-weighted centre carrying their summed force. MuJoCo reports clusters a
+/// fraction of a millimetre apart where the object's hull facets meet a pad; as separate
+/// contacts they add nothing to the wrench space but near-duplicate columns.
+pub fn merge_nearby(contacts: &[Contact], distance: f64, angle: f64) -> Vec<Contact> {
+    let mut merged: Vec<(Contact, f64)> = Vec::new(); // (contact, summed weight)
+    for c in contacts {
+        let weight = c.normal_force.max(1e-9);
+        let close = merged.iter_mut().find(|(m, _)| {
+            (m.position - c.position).norm() < distance && m.normal.angle(&c.normal) < angle && m.friction == c.friction
+        });
+        match close {
+            Some((m, total)) => {
+                let sum = *total + weight;
+                m.position = (m.position * *total + c.position * weight) / sum;
+                m.normal = (m.normal * *total + c.normal * weight).normalize();
+                m.torsional_friction = m.torsional_friction.max(c.torsional_friction);
+                m.normal_force += c.normal_force;
+                *total = sum;
+            }
+            None => merged.push((*c, weight)),
+        }
+    }
+    merged.into_iter().map(|(c, _)| c).collect()
+}

@@ -18,6 +18,10 @@ struct Simplex {
     facet: Facet,
 }
 
+/// More facets than this means the input is pathological (the hull of 100 wrench points in
+/// general position has a few thousand); stop rather than exhaust memory.
+const MAX_FACETS: usize = 200_000;
+
 /// The hull's facets. Points closer than a relative tolerance to a facet's plane count as on
 /// it, so near-coplanar input (friction-cone edges) neither fails nor creates slivers.
 pub fn convex_hull(points: &[Vector6<f64>]) -> Result<Vec<Facet>, String> {
@@ -38,10 +42,12 @@ pub fn convex_hull(points: &[Vector6<f64>]) -> Result<Vec<Facet>, String> {
             oriented(vertices, points, &interior)
         })
         .collect();
-    for (p, point) in points.iter().enumerate() {
-        if start.contains(&p) {
-            continue;
-        }
+    // Farthest points first: most later points then fall inside, and fewer facets are made
+    // only to be replaced.
+    let mut order: Vec<usize> = (0..points.len()).filter(|p| !start.contains(p)).collect();
+    order.sort_by(|&a, &b| (points[b] - interior).norm().total_cmp(&(points[a] - interior).norm()));
+    for p in order {
+        let point = &points[p];
         let visible: Vec<bool> = simplices.iter().map(|s| s.facet.normal.dot(point) + s.facet.offset > tolerance).collect();
         if !visible.contains(&true) {
             continue;
@@ -54,6 +60,9 @@ pub fn convex_hull(points: &[Vector6<f64>]) -> Result<Vec<Facet>, String> {
             kept.push(oriented(vertices, points, &interior));
         }
         simplices = kept;
+        if simplices.len() > MAX_FACETS {
+            return Err(format!("hull of {} points exceeds {MAX_FACETS} facets", points.len()));
+        }
     }
     Ok(simplices.into_iter().map(|s| s.facet).collect())
 }

@@ -6,7 +6,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::closure::{epsilon, hull_facets, inside, origin_strictly_inside, resists};
-use crate::metrics::contact::Contact;
+use crate::metrics::contact::{Contact, merge_nearby};
 use crate::metrics::grasp_matrix::{MatrixForm, grasp_matrix, rank, singular_values};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -14,6 +14,9 @@ pub struct QualityParams {
     pub matrix: MatrixForm,
     /// Which contacts count.
     pub contacts: ContactSource,
+    /// Contacts closer than this (m), with normals within `merge_angle` (rad), count as one.
+    pub merge_distance: f64,
+    pub merge_angle: f64,
     /// Torques are divided by this length.
     pub torque_length: TorqueLength,
     /// Test (a): the origin must lie this far inside the hull (ε ≥ margin).
@@ -50,6 +53,9 @@ pub enum TorqueLength {
 /// false ("no grasp"), never NaN.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspQuality {
+    /// Contacts as the simulation reported them.
+    pub raw_contacts: u32,
+    /// Contacts after merging near-duplicates: the ones G is built from.
     pub contacts: u32,
     /// Sum of the contacts' normal forces, N.
     pub normal_force: f64,
@@ -80,7 +86,8 @@ pub struct GraspQuality {
 }
 
 /// Analyses `contacts` (object frame, about the COM). `rng` draws the random wrenches and points.
-pub fn assess(contacts: &[Contact], params: &QualityParams, object_radius: f64, rng: &mut impl Rng) -> GraspQuality {
+pub fn assess(raw_contacts: &[Contact], params: &QualityParams, object_radius: f64, rng: &mut impl Rng) -> GraspQuality {
+    let contacts = &merge_nearby(raw_contacts, params.merge_distance, params.merge_angle);
     let torque_length = match params.torque_length {
         TorqueLength::ObjectRadius => object_radius,
         TorqueLength::Fixed { metres } => metres,
@@ -124,6 +131,7 @@ pub fn assess(contacts: &[Contact], params: &QualityParams, object_radius: f64, 
     let all_resisted = resisted == wrenches.len();
     let sigma_min = sigma[5];
     GraspQuality {
+        raw_contacts: raw_contacts.len() as u32,
         contacts: contacts.len() as u32,
         normal_force: contacts.iter().map(|c| c.normal_force).sum(),
         torque_length,
@@ -157,6 +165,8 @@ mod tests {
         QualityParams {
             matrix,
             contacts: ContactSource::Fingers,
+            merge_distance: 0.001,
+            merge_angle: 0.1,
             torque_length: TorqueLength::Fixed { metres: HALF_SIDE },
             hull_margin: 0.001,
             min_singular_value: 0.1,
@@ -225,7 +235,7 @@ mod tests {
     #[test]
     fn no_contacts_is_no_grasp_not_nan() {
         let q = assess_seeded(&[], &params(CONE));
-        assert_eq!((q.contacts, q.rank, q.force_closure, q.force_closure_published), (0, 0, false, false));
+        assert_eq!((q.raw_contacts, q.contacts, q.rank, q.force_closure, q.force_closure_published), (0, 0, 0, false, false));
         assert_eq!((q.sigma_min, q.epsilon, q.isotropy, q.wrench_space_volume), (0.0, 0.0, 0.0, 0.0));
         assert!(q.error.is_none());
     }

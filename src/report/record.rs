@@ -2,9 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::metrics::quality::GraspQuality;
 use crate::sim::trial::{Measurements, TrialOutcome};
 
-pub const GRASP_SCHEMA: &str = "mjgrasp.grasp/1";
+pub const GRASP_SCHEMA: &str = "mjgrasp.grasp/2";
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspRecord {
@@ -22,6 +23,19 @@ pub struct GraspRecord {
     /// Generator confidence, when the grasp file has one.
     pub score: Option<f64>,
     pub measurements: Measurements,
+    /// Perturbation scale k of this grasp, when the protocol perturbs.
+    #[serde(default)]
+    pub k: Option<f64>,
+    /// Still held after the perturbations; null when they did not run.
+    #[serde(default)]
+    pub robust: Option<bool>,
+    #[serde(default)]
+    pub robust_failed_stage: Option<String>,
+    #[serde(default)]
+    pub robust_reason: Option<String>,
+    /// Grasp analytics, when the protocol computes them and the trial got that far.
+    #[serde(default)]
+    pub quality: Option<GraspQuality>,
     pub steps: u64,
     pub protocol: String,
     pub protocol_version: u32,
@@ -39,10 +53,8 @@ impl GraspRecord {
     }
 
     pub fn from_outcome(outcome: TrialOutcome, context: &RecordContext, grasp_index: usize, label: Option<bool>, score: Option<f64>) -> Self {
-        let (failed_stage, reason) = match outcome.failure {
-            Some(f) => (Some(f.stage), Some(f.reason)),
-            None => (None, None),
-        };
+        let (failed_stage, reason) = outcome.failure.map(|f| (f.stage, f.reason)).unzip();
+        let (robust_failed_stage, robust_reason) = outcome.robust_failure.map(|f| (f.stage, f.reason)).unzip();
         GraspRecord {
             schema: GRASP_SCHEMA.into(),
             object: context.object.clone(),
@@ -54,6 +66,11 @@ impl GraspRecord {
             label,
             score,
             measurements: outcome.measurements,
+            k: outcome.k,
+            robust: outcome.robust,
+            robust_failed_stage,
+            robust_reason,
+            quality: outcome.quality,
             steps: outcome.steps,
             protocol: context.protocol.clone(),
             protocol_version: context.protocol_version,

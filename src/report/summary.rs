@@ -25,6 +25,34 @@ pub struct Tally {
     pub failed_stages: BTreeMap<String, u64>,
     /// Against the dataset labels, for the grasps that have one.
     pub agreement: Option<Agreement>,
+    /// When the protocol perturbs: grasps still held after the perturbations.
+    pub robustness: Option<Robustness>,
+    /// When the protocol computes grasp analytics: successful grasps in force closure.
+    pub force_closure: Option<ForceClosure>,
+}
+
+/// Robust grasps, absolute (÷ all grasps) and relative (÷ successes), as the thesis reports them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Robustness {
+    pub robust: u64,
+    pub absolute: f64,
+    pub relative: f64,
+    /// Successful grasps by the perturbation stage where they were lost.
+    pub lost_at: BTreeMap<String, u64>,
+}
+
+/// Successful grasps in force closure, absolute and relative; the thesis's published counting
+/// rule beside ours; medians of σ_min and ε over the successful grasps.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ForceClosure {
+    pub in_closure: u64,
+    pub absolute: f64,
+    pub relative: f64,
+    pub published: u64,
+    pub published_absolute: f64,
+    pub published_relative: f64,
+    pub median_sigma_min: Option<f64>,
+    pub median_epsilon: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -63,7 +91,26 @@ impl Tally {
         let mut successes = 0;
         let mut failed_stages = BTreeMap::new();
         let mut confusion = Confusion::default();
+        let (mut perturbed, mut robust, mut lost_at) = (false, 0, BTreeMap::new());
+        let (mut analysed, mut in_closure, mut published) = (false, 0, 0);
+        let (mut sigma_min, mut epsilon) = (Vec::new(), Vec::new());
         for r in records {
+            perturbed |= r.k.is_some();
+            if r.robust == Some(true) {
+                robust += 1;
+            }
+            if let Some(stage) = &r.robust_failed_stage {
+                *lost_at.entry(stage.clone()).or_insert(0) += 1;
+            }
+            if let Some(q) = &r.quality {
+                analysed = true;
+                if r.success {
+                    in_closure += q.force_closure as u64;
+                    published += q.force_closure_published as u64;
+                    sigma_min.push(q.sigma_min);
+                    epsilon.push(q.epsilon);
+                }
+            }
             grasps += 1;
             successes += r.success as u64;
             if let Some(stage) = &r.failed_stage {
@@ -73,9 +120,42 @@ impl Tally {
                 confusion.add(r.success, label);
             }
         }
-        let success_rate = if grasps > 0 { successes as f64 / grasps as f64 } else { 0.0 };
-        Tally { grasps, successes, success_rate, failed_stages, agreement: confusion.agreement() }
+        let share = |n: u64, of: u64| if of > 0 { n as f64 / of as f64 } else { 0.0 };
+        let robustness = perturbed.then(|| Robustness {
+            robust,
+            absolute: share(robust, grasps),
+            relative: share(robust, successes),
+            lost_at,
+        });
+        let force_closure = analysed.then(|| ForceClosure {
+            in_closure,
+            absolute: share(in_closure, grasps),
+            relative: share(in_closure, successes),
+            published,
+            published_absolute: share(published, grasps),
+            published_relative: share(published, successes),
+            median_sigma_min: median(sigma_min),
+            median_epsilon: median(epsilon),
+        });
+        Tally {
+            grasps,
+            successes,
+            success_rate: share(successes, grasps),
+            failed_stages,
+            agreement: confusion.agreement(),
+            robustness,
+            force_closure,
+        }
     }
+}
+
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    let mid = values.len() / 2;
+    Some(if values.len() % 2 == 0 { (values[mid - 1] + values[mid]) / 2.0 } else { values[mid] })
 }
 
 impl RunSummary {
@@ -101,9 +181,39 @@ impl RunSummary {
             out.push_str(&line(&o.object, &o.tally));
         }
         out.push_str(&line("all objects (pooled)", &self.total));
+        if self.total.robustness.is_some() || self.total.force_closure.is_some() {
+            out.push_str(&self.thesis_table());
+        }
         for e in &self.errors {
             let _ = writeln!(out, "error: {}: {}", e.object, e.error);
         }
+        out
+    }
+
+    /// The thesis's Table 3.1 columns (percentages), per object and pooled.
+    fn thesis_table(&self) -> String {
+        let mut out = format!(
+            "\n{:<58} {:>8} {:>10} {:>10} {:>8} {:>8} {:>13}\n",
+            "object", "success", "robust abs", "robust rel", "FC abs", "FC rel", "FC publ. rel"
+        );
+        let pct = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
+        let row = |name: &str, t: &Tally| {
+            let (r, f) = (t.robustness.as_ref(), t.force_closure.as_ref());
+            format!(
+                "{:<58} {:>8} {:>10} {:>10} {:>8} {:>8} {:>13}\n",
+                name,
+                pct(Some(t.success_rate)),
+                pct(r.map(|r| r.absolute)),
+                pct(r.map(|r| r.relative)),
+                pct(f.map(|f| f.absolute)),
+                pct(f.map(|f| f.relative)),
+                pct(f.map(|f| f.published_relative))
+            )
+        };
+        for o in &self.objects {
+            out.push_str(&row(&o.object, &o.tally));
+        }
+        out.push_str(&row("all objects (pooled)", &self.total));
         out
     }
 }

@@ -41,6 +41,8 @@ pub struct ObjectModel<'a> {
     pub name: &'a str,
     pub hulls: &'a Decomposition,
     pub mass: &'a MassProperties,
+    /// Mesh volume, m³ (for protocols that set the object's density).
+    pub volume: f64,
     pub friction: f64,
     /// A visual mesh file to reference (exported scenes only); it never collides.
     pub visual_mesh_file: Option<&'a str>,
@@ -103,7 +105,7 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, hand_pose: &Pose) ->
     for line in hand.trim().lines() {
         let _ = writeln!(xml, "    {line}");
     }
-    write_object_body(&mut xml, object);
+    write_object_body(&mut xml, object, protocol.physics.object_density);
     let _ = write!(
         xml,
         r#"  </worldbody>
@@ -136,15 +138,17 @@ fn finger_actuators(protocol: &Protocol) -> String {
         .collect()
 }
 
-fn write_object_body(xml: &mut String, object: &ObjectModel) {
+/// The object body; with `density`, mass and inertia are scaled to density × mesh volume.
+fn write_object_body(xml: &mut String, object: &ObjectModel, density: Option<f64>) {
     let m = object.mass;
-    let i = &m.inertia;
+    let scale = density.map_or(1.0, |rho| rho * object.volume / m.mass);
+    let i = &(m.inertia * scale);
     let _ = writeln!(xml, r#"    <body name="{}">"#, names::OBJECT);
     let _ = writeln!(xml, r#"      <freejoint name="object_free"/>"#);
     let _ = writeln!(
         xml,
         r#"      <inertial pos="{} {} {}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
-        m.com[0], m.com[1], m.com[2], m.mass, i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]
+        m.com[0], m.com[1], m.com[2], m.mass * scale, i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]
     );
     for k in 0..object.hulls.hulls.len() {
         let _ = writeln!(xml, r#"      <geom name="hull{k}" class="object" mesh="hull{k}"/>"#);

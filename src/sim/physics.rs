@@ -44,6 +44,10 @@ pub struct Physics {
     pub weld_solref: [f64; 2],
     /// Actuator limit of each finger motor, N.
     pub max_finger_force: f64,
+    /// Object density, kg/m³, replacing the object's own mass and inertia (scaled to density ×
+    /// mesh volume, COM kept); `None` keeps the h5's.
+    #[serde(default)]
+    pub object_density: Option<f64>,
 }
 
 impl Physics {

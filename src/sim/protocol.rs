@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::metrics::grasp_matrix::MatrixForm;
+use crate::metrics::quality::{ContactSource, QualityParams, TorqueLength};
 use crate::sim::physics::{Cone, FingerDrive, Physics};
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -21,6 +23,15 @@ pub struct Protocol {
     pub check_contact_each_stage: bool,
     pub stages: Vec<Stage>,
     pub success: SuccessRule,
+    /// Grasp analytics on the contacts where `success` is judged, when set.
+    #[serde(default)]
+    pub quality: Option<QualityParams>,
+    /// Perturbations run after a successful grasp; robust = the success rule still holds after them.
+    #[serde(default)]
+    pub robustness: Vec<Stage>,
+    /// Range [min, max] of the per-grasp scale k ~ U[min, max] of the `*_per_k` parameters.
+    #[serde(default)]
+    pub perturbation_scale: Option<[f64; 2]>,
 }
 
 /// One phase of a trial. Durations in seconds, distances in metres, angles in radians; axes are
@@ -44,9 +55,42 @@ pub enum Stage {
     Squeeze { steps: u32, force: f64 },
     /// Finger force rising by `increment` per step.
     RampForce { steps: u32, increment: f64 },
-    /// Each step, move the hand target a `fraction` of the way to `goal` (world frame, relative
+    /// Each step, set the hand target a `fraction` of the way from the hand's position to `goal` (world frame, relative
     /// to the object's start), fingers held by a PD (`kp`, `kd`) on top of the current force.
     AttractTo { steps: u32, goal: [f64; 3], fraction: f64, kp: f64, kd: f64 },
+    /// Hold until the trial has run `step` protocol steps in all.
+    HoldUntil { step: u64 },
+    /// Translation A·sin(t/τ) along `axis` (world) for `oscillations` periods of 2πτ, with
+    /// A = amplitude_per_k·k and τ = time_constant_per_k·k.
+    Oscillate { name: String, axis: [f64; 3], amplitude_per_k: f64, time_constant_per_k: f64, oscillations: u32, centre: Centre },
+    /// Turn the hand to `count` orientations drawn uniformly on SO(3), one after another, each
+    /// reached in `move_time` (min-jerk; 0 jumps) and held `hold_time`.
+    RandomRotations { name: String, count: u32, move_time: f64, hold_time: f64, pivot: Pivot },
+    /// `count` episodes from the stage's start pose: a uniform random orientation plus a move of
+    /// distance_per_k·k along a random unit axis, reached in `move_time` and held `hold_time`.
+    /// With `drift` the move is re-added to the current hand position every step instead (the
+    /// published code's behaviour).
+    RandomRotateTranslate { name: String, count: u32, move_time: f64, hold_time: f64, distance_per_k: f64, pivot: Pivot, drift: bool },
+}
+
+/// What an oscillation is centred on.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Centre {
+    /// The hand target at the start of the stage.
+    Fixed,
+    /// The hand's current position, read every step (the published code: the hand drifts).
+    CurrentHand,
+}
+
+/// The point that stays in place while the hand turns.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Pivot {
+    /// The grasp centre between the fingertips.
+    Tcp,
+    /// The hand frame's origin at the flange (the published code).
+    HandOrigin,
 }
 
 impl Stage {
@@ -61,6 +105,8 @@ impl Stage {
             Stage::Squeeze { .. } => "squeeze",
             Stage::RampForce { .. } => "ramp",
             Stage::AttractTo { .. } => "lift",
+            Stage::HoldUntil { .. } => "hold",
+            Stage::Oscillate { name, .. } | Stage::RandomRotations { name, .. } | Stage::RandomRotateTranslate { name, .. } => name,
         }
     }
 }
@@ -83,7 +129,7 @@ pub enum SuccessRule {
 }
 
 /// The protocol names `--protocol` accepts.
-pub const PRESETS: [&str; 3] = ["lift", "acronym", "se3dif"];
+pub const PRESETS: [&str; 5] = ["lift", "acronym", "se3dif", "full", "thesis"];
 
 impl Protocol {
     pub fn preset(name: &str) -> Option<Protocol> {
@@ -91,6 +137,8 @@ impl Protocol {
             "acronym" => Some(acronym()),
             "lift" => Some(lift()),
             "se3dif" => Some(se3dif()),
+            "full" => Some(full()),
+            "thesis" => Some(thesis()),
             _ => None,
         }
     }
@@ -123,6 +171,7 @@ fn grasp_physics() -> Physics {
         finger_drive: FingerDrive::Motor,
         weld_solref: [0.004, 1.0],
         max_finger_force: 200.0,
+        object_density: None,
     }
 }
 
@@ -160,6 +209,9 @@ fn acronym() -> Protocol {
             },
         ],
         success: SuccessRule::HeldInHand { max_displacement: 0.02, max_rotation: None },
+        quality: None,
+        robustness: Vec::new(),
+        perturbation_scale: None,
     }
 }
 
@@ -202,6 +254,9 @@ fn lift() -> Protocol {
             },
         ],
         success: SuccessRule::HeldInHand { max_displacement: 0.03, max_rotation: None },
+        quality: None,
+        robustness: Vec::new(),
+        perturbation_scale: None,
     }
 }
 
@@ -211,7 +266,7 @@ fn lift() -> Protocol {
 fn se3dif() -> Protocol {
     Protocol {
         name: "se3dif".into(),
-        version: 1,
+        version: 2,
         description: "Reproduction of the SE(3)-DiffusionFields Isaac Gym evaluator: 250 Hz, no gravity, \
                       force schedule 0.6 N → 100.6 N, lift toward world (0,0,2) with an object starting at \
                       z = 0.9, success = hand origin within 0.3 m of the object origin at step 700."
@@ -231,8 +286,12 @@ fn se3dif() -> Protocol {
             rolling_friction: 0.0,
             finger_damping: 2.0,
             finger_drive: FingerDrive::Motor,
-            weld_solref: [0.004, 1.0],
+            // Isaac Gym's attractor (5e5 N/m, 5e3 N·s/m on a 1 kg hand) is overdamped with a
+            // 10 ms lag; a stiff weld shakes the object out at the start of the lift.
+            weld_solref: [0.01, 1.0],
             max_finger_force: 200.0,
+            // Isaac Gym's density 1000 (the evaluator sets no mass): 6.7× ACRONYM's mass.
+            object_density: Some(1000.0),
         },
         grip_force: 0.6,
         start_penetration_tolerance: None,
@@ -243,5 +302,121 @@ fn se3dif() -> Protocol {
             Stage::AttractTo { steps: 301, goal: [0.0, 0.0, 1.1], fraction: 0.05, kp: 1000.0, kd: 20.0 },
         ],
         success: SuccessRule::HandObjectDistance { max_distance: 0.3 },
+        quality: None,
+        robustness: Vec::new(),
+        perturbation_scale: None,
+    }
+}
+
+/// The thesis's three force-closure tests and thresholds (notes §3b).
+fn thesis_thresholds(matrix: MatrixForm, contacts: ContactSource, torque_length: TorqueLength) -> QualityParams {
+    QualityParams {
+        matrix,
+        contacts,
+        // MuJoCo's clusters where hull facets meet a pad are tenths of a millimetre apart.
+        merge_distance: 0.001,
+        merge_angle: 0.1,
+        torque_length,
+        hull_margin: 0.001,
+        min_singular_value: 0.1,
+        random_wrenches: 10,
+        published_hull_points: 10,
+        published_hull_box: 0.001,
+    }
+}
+
+/// The thesis's perturbation tests as its text describes them, in seconds: each shake
+/// oscillates about a fixed centre (A = 0.02k, τ = 0.04k s, i.e. T = 10k steps at 250 Hz),
+/// rotations keep the grasp centre in place and are reached smoothly, translations happen once.
+fn corrected_perturbations() -> Vec<Stage> {
+    let shake = |name: &str, axis: [f64; 3]| Stage::Oscillate {
+        name: name.into(),
+        axis,
+        amplitude_per_k: 0.02,
+        time_constant_per_k: 0.04,
+        oscillations: 5,
+        centre: Centre::Fixed,
+    };
+    vec![
+        shake("shake_x", [1.0, 0.0, 0.0]),
+        shake("shake_y", [0.0, 1.0, 0.0]),
+        shake("shake_z", [0.0, 0.0, 1.0]),
+        Stage::Hold { duration: 0.2 },
+        Stage::RandomRotations { name: "rotate".into(), count: 5, move_time: 0.4, hold_time: 0.2, pivot: Pivot::Tcp },
+        Stage::Hold { duration: 0.2 },
+        Stage::RandomRotateTranslate {
+            name: "rotate_translate".into(),
+            count: 5,
+            move_time: 0.4,
+            hold_time: 0.2,
+            distance_per_k: 0.05,
+            pivot: Pivot::Tcp,
+            drift: false,
+        },
+    ]
+}
+
+/// `lift`, then the corrected perturbations and grasp analytics: what model comparisons use.
+fn full() -> Protocol {
+    Protocol {
+        name: "full".into(),
+        version: 1,
+        description: "The lift protocol, then the thesis's perturbation tests as its text defines them (shakes \
+                      along x, y, z about a fixed centre, five random orientations about the grasp centre, five \
+                      random orientations with a 0.05k move), k ~ U[0.4, 0.8]; grasp matrix with 8-edge friction \
+                      cones and soft-finger torsion on the finger contacts after the lift."
+            .into(),
+        quality: Some(thesis_thresholds(
+            MatrixForm::FrictionCone { edges: 8, torsion: true },
+            ContactSource::Fingers,
+            TorqueLength::ObjectRadius,
+        )),
+        robustness: corrected_perturbations(),
+        perturbation_scale: Some([0.4, 0.8]),
+        ..lift()
+    }
+}
+
+/// `se3dif`, then the published robustness code and metrics, to reproduce the thesis's tables.
+fn thesis() -> Protocol {
+    let shake = |name: &str, axis: [f64; 3]| Stage::Oscillate {
+        name: name.into(),
+        axis,
+        amplitude_per_k: 0.05,
+        time_constant_per_k: 0.04,
+        oscillations: 5,
+        centre: Centre::CurrentHand,
+    };
+    // 151 and 51 steps at 250 Hz.
+    let (episode, pause) = (0.604, 0.204);
+    Protocol {
+        name: "thesis".into(),
+        version: 1,
+        description: "The se3dif protocol, then the thesis's published robustness code (shakes of A = 0.05k \
+                      added to the current hand position, so the hand drifts; five absolute random orientations \
+                      about the hand origin; five with a 0.05k move re-added every step) until step 3500, and \
+                      its frictionless grasp matrix from all hand contacts at step 700, frame and skew bugs fixed."
+            .into(),
+        quality: Some(thesis_thresholds(MatrixForm::ThesisFrictionless, ContactSource::Hand, TorqueLength::Fixed { metres: 1.0 })),
+        robustness: vec![
+            shake("shake_x", [1.0, 0.0, 0.0]),
+            shake("shake_y", [0.0, 1.0, 0.0]),
+            shake("shake_z", [0.0, 0.0, 1.0]),
+            Stage::Hold { duration: pause },
+            Stage::RandomRotations { name: "rotate".into(), count: 5, move_time: 0.0, hold_time: episode, pivot: Pivot::HandOrigin },
+            Stage::Hold { duration: pause },
+            Stage::RandomRotateTranslate {
+                name: "rotate_translate".into(),
+                count: 5,
+                move_time: 0.0,
+                hold_time: episode,
+                distance_per_k: 0.05,
+                pivot: Pivot::HandOrigin,
+                drift: true,
+            },
+            Stage::HoldUntil { step: 3500 },
+        ],
+        perturbation_scale: Some([0.4, 0.8]),
+        ..se3dif()
     }
 }

@@ -1,12 +1,18 @@
 //! One grasp trial: place the open hand at the grasp pose, run the protocol's stages, judge.
 
+use std::f64::consts::TAU;
+
 use mujoco_rs::prelude::*;
-use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
+use crate::metrics::contact::Contact;
+use crate::metrics::quality::{ContactSource, GraspQuality, assess};
 use crate::sim::physics::FingerDrive;
-use crate::sim::protocol::{AxisFrame, Protocol, Stage, SuccessRule};
+use crate::sim::protocol::{AxisFrame, Centre, Pivot, Protocol, Stage, SuccessRule};
 use crate::sim::world::World;
 
 /// Finger opening at the start of every trial, m (ACRONYM's `gripper/configuration`).
@@ -46,16 +52,37 @@ pub struct TrialOutcome {
     pub failure: Option<Failure>,
     pub measurements: Measurements,
     pub steps: u64,
+    /// The perturbation scale k drawn for this grasp, when the protocol perturbs.
+    pub k: Option<f64>,
+    /// Whether the success rule still held after the perturbations; `None` when they did not
+    /// run (the grasp failed, or the protocol has none).
+    pub robust: Option<bool>,
+    /// Where the perturbations lost the object.
+    pub robust_failure: Option<Failure>,
+    /// Grasp analytics where success was judged, when the protocol asks and the trial got there.
+    pub quality: Option<GraspQuality>,
 }
 
-/// Runs `protocol` for one grasp pose on a worker's own `data`.
-pub fn run_trial(world: &World, data: &mut MjData<&MjModel>, protocol: &Protocol, grasp: &Pose) -> TrialOutcome {
-    let mut sim = Sim::start(world, data, protocol, grasp);
+/// Runs `protocol` for one grasp pose on a worker's own `data`. `seed` drives everything
+/// random in the trial (k, perturbation directions, test wrenches).
+pub fn run_trial(world: &World, data: &mut MjData<&MjModel>, protocol: &Protocol, grasp: &Pose, seed: u64) -> TrialOutcome {
+    let mut sim = Sim::start(world, data, protocol, grasp, seed);
     let result = sim.run();
     let mut measurements = std::mem::take(&mut sim.measurements);
     measurements.hand_object_distance = Some(sim.hand_object_distance());
     let failure = result.err();
-    TrialOutcome { success: failure.is_none(), failure, measurements, steps: sim.steps }
+    let perturbs = !protocol.robustness.is_empty();
+    let robust_result = (failure.is_none() && perturbs).then(|| sim.run_robustness());
+    TrialOutcome {
+        success: failure.is_none(),
+        failure,
+        measurements,
+        steps: sim.steps,
+        k: perturbs.then_some(sim.k),
+        robust: robust_result.as_ref().map(Result::is_ok),
+        robust_failure: robust_result.and_then(Result::err),
+        quality: sim.quality.take(),
+    }
 }
 
 struct Sim<'w, 'd, 'm> {
@@ -75,6 +102,12 @@ struct Sim<'w, 'd, 'm> {
     /// Object pose in the hand frame at the end of closing.
     reference: Option<Pose>,
     measurements: Measurements,
+    /// Perturbation scale of this grasp.
+    k: f64,
+    /// Draws perturbation directions; the analytics draw from their own stream.
+    rng: ChaCha8Rng,
+    quality_rng: ChaCha8Rng,
+    quality: Option<GraspQuality>,
 }
 
 #[derive(Clone, Copy)]
@@ -91,7 +124,7 @@ fn fail(stage: &str, reason: impl Into<String>) -> Failure {
 }
 
 impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
-    fn start(world: &'w World, data: &'d mut MjData<&'m MjModel>, protocol: &'w Protocol, grasp: &Pose) -> Self {
+    fn start(world: &'w World, data: &'d mut MjData<&'m MjModel>, protocol: &'w Protocol, grasp: &Pose, seed: u64) -> Self {
         data.reset();
         let ids = &world.ids;
         let t = grasp.translation.vector;
@@ -107,6 +140,11 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
         data.mocap_quat_mut()[ids.mocap] = q;
         data.forward();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut quality_rng = rng.clone();
+        quality_rng.set_stream(1);
+        // k = 1 when the protocol gives no range: `*_per_k` values are then plain values.
+        let k = protocol.perturbation_scale.map_or(1.0, |[low, high]| rng.random_range(low..=high));
         Sim {
             world,
             data,
@@ -119,6 +157,10 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             close_started: None,
             reference: None,
             measurements: Measurements::default(),
+            k,
+            rng,
+            quality_rng,
+            quality: None,
         }
     }
 
@@ -139,7 +181,29 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
                 self.check_held(stage.name())?;
             }
         }
-        self.judge()
+        self.measure_final();
+        if let Some(params) = &self.protocol.quality {
+            let contacts = self.contacts(params.contacts);
+            self.quality = Some(assess(&contacts, params, self.world.object_radius, &mut self.quality_rng));
+        }
+        self.check_rule(None)
+    }
+
+    /// The perturbation stages after a success. Protocols that check contact after every stage
+    /// stop at the first loss; the others are judged at the end only (as the published code),
+    /// with the first stage after which the rule failed named as where the object was lost.
+    fn run_robustness(&mut self) -> StageResult {
+        let mut first_lost: Option<Failure> = None;
+        for stage in &self.protocol.robustness {
+            self.run_stage(stage)?;
+            if let Err(lost) = self.check_rule(Some(stage.name())) {
+                if self.protocol.check_contact_each_stage {
+                    return Err(lost);
+                }
+                first_lost.get_or_insert(lost);
+            }
+        }
+        self.check_rule(Some("final")).map_err(|f| first_lost.unwrap_or(f))
     }
 
     fn run_stage(&mut self, stage: &Stage) -> StageResult {
@@ -219,14 +283,98 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
                 let goal = Vector3::from(*goal);
                 let mut pose = base;
                 for _ in 0..*steps {
-                    let p = pose.translation.vector;
+                    // As the published controller: a fraction of the way from where the hand is.
+                    let p = self.hand_pose().translation.vector;
                     pose.translation.vector = p + (goal - p) * *fraction;
                     self.step(&pose)?;
                 }
                 self.base = pose;
                 Ok(())
             }
+            Stage::HoldUntil { step } => {
+                while self.steps < *step {
+                    self.step(&base)?;
+                }
+                Ok(())
+            }
+            Stage::Oscillate { axis, amplitude_per_k, time_constant_per_k, oscillations, centre, .. } => {
+                let axis = Vector3::from(*axis).normalize();
+                let (amplitude, tau) = (amplitude_per_k * self.k, time_constant_per_k * self.k);
+                let steps = *oscillations as u64 * (TAU * tau / dt).floor() as u64;
+                let mut target = base;
+                for n in 1..=steps {
+                    let origin = match centre {
+                        Centre::Fixed => base.translation.vector,
+                        Centre::CurrentHand => self.hand_pose().translation.vector,
+                    };
+                    let offset = axis * amplitude * (n as f64 * dt / tau).sin();
+                    target = Pose::from_parts(Translation3::from(origin + offset), base.rotation);
+                    self.step(&target)?;
+                }
+                if *centre == Centre::CurrentHand {
+                    self.base = target;
+                }
+                Ok(())
+            }
+            Stage::RandomRotations { count, move_time, hold_time, pivot, .. } => {
+                for _ in 0..*count {
+                    let rotation = random_rotation(&mut self.rng);
+                    let goal = self.turned(&self.base, rotation, *pivot);
+                    self.move_to(goal, *move_time)?;
+                    self.hold(*hold_time)?;
+                }
+                Ok(())
+            }
+            Stage::RandomRotateTranslate { count, move_time, hold_time, distance_per_k, pivot, drift, .. } => {
+                let distance = distance_per_k * self.k;
+                for _ in 0..*count {
+                    let rotation = random_rotation(&mut self.rng);
+                    let shift = random_axis(&mut self.rng) * distance;
+                    let turned = self.turned(&base, rotation, *pivot);
+                    if *drift {
+                        for _ in 0..steps_for(move_time + hold_time) {
+                            let hand = self.hand_pose().translation.vector;
+                            self.base = Pose::from_parts(Translation3::from(hand + shift), turned.rotation);
+                            self.step(&self.base.clone())?;
+                        }
+                    } else {
+                        self.move_to(Translation3::from(shift) * turned, *move_time)?;
+                        self.hold(*hold_time)?;
+                    }
+                }
+                Ok(())
+            }
         }
+    }
+
+    fn hold(&mut self, duration: f64) -> StageResult {
+        let base = self.base;
+        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
+        (0..steps).try_for_each(|_| self.step(&base))
+    }
+
+    /// Moves the hand target from the current base to `goal` with a minimum-jerk profile
+    /// (position interpolated, orientation slerped); a zero duration jumps.
+    fn move_to(&mut self, goal: Pose, duration: f64) -> StageResult {
+        let start = self.base;
+        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
+        for n in 1..=steps {
+            let s = min_jerk(n as f64 / steps as f64);
+            let translation = start.translation.vector.lerp(&goal.translation.vector, s);
+            let rotation = start.rotation.slerp(&goal.rotation, s);
+            self.step(&Pose::from_parts(Translation3::from(translation), rotation))?;
+        }
+        self.base = goal;
+        Ok(())
+    }
+
+    /// `pose` turned to the absolute orientation `rotation`, keeping `pivot` in place.
+    fn turned(&self, pose: &Pose, rotation: UnitQuaternion<f64>, pivot: Pivot) -> Pose {
+        let translation = match pivot {
+            Pivot::HandOrigin => pose.translation.vector,
+            Pivot::Tcp => (pose * Point3::from(self.world.ids.tcp)).coords - rotation * self.world.ids.tcp,
+        };
+        Pose::from_parts(Translation3::from(translation), rotation)
     }
 
     /// After closing: classify a miss, record the gap, contacts and the reference pose.
@@ -256,23 +404,32 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         }
     }
 
-    fn judge(&mut self) -> StageResult {
-        let contacts = self.finger_contacts();
-        self.measurements.contacts_final = Some(contacts.iter().sum());
-        if let Some(reference) = self.reference {
-            let now = self.hand_pose().inverse() * self.object_com_pose();
-            self.measurements.displacement = Some((now.translation.vector - reference.translation.vector).norm());
-            self.measurements.rotation = Some((reference.rotation.inverse() * now.rotation).angle());
+    fn measure_final(&mut self) {
+        self.measurements.contacts_final = Some(self.finger_contacts().iter().sum());
+        if let Some((moved, turned)) = self.motion_in_hand() {
+            self.measurements.displacement = Some(moved);
+            self.measurements.rotation = Some(turned);
         }
+    }
+
+    /// How far the object moved and turned in the hand since the reference pose.
+    fn motion_in_hand(&self) -> Option<(f64, f64)> {
+        let reference = self.reference?;
+        let now = self.hand_pose().inverse() * self.object_com_pose();
+        Some(((now.translation.vector - reference.translation.vector).norm(), (reference.rotation.inverse() * now.rotation).angle()))
+    }
+
+    /// Checks the success rule now. Failures are attributed to `stage`, or, when `None`, to
+    /// `final` (contact lost), `slipped` or `too_far`.
+    fn check_rule(&self, stage: Option<&str>) -> StageResult {
         match self.protocol.success {
             SuccessRule::HeldInHand { max_displacement, max_rotation } => {
-                self.check_held("final")?;
-                let moved = self.measurements.displacement.unwrap_or(f64::INFINITY);
-                let turned = self.measurements.rotation.unwrap_or(f64::INFINITY);
+                self.check_held(stage.unwrap_or("final"))?;
+                let (moved, turned) = self.motion_in_hand().unwrap_or((f64::INFINITY, f64::INFINITY));
                 let max_rotation = max_rotation.unwrap_or(f64::INFINITY);
                 if moved >= max_displacement || turned >= max_rotation {
                     return Err(fail(
-                        "slipped",
+                        stage.unwrap_or("slipped"),
                         format!(
                             "object moved {:.1} mm and turned {:.1}° in the hand (limits {:.1} mm, {:.1}°)",
                             moved * 1e3,
@@ -287,11 +444,39 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             SuccessRule::HandObjectDistance { max_distance } => {
                 let d = self.hand_object_distance();
                 if d >= max_distance {
-                    return Err(fail("too_far", format!("hand origin {d:.3} m from the object origin (limit {max_distance} m)")));
+                    return Err(fail(stage.unwrap_or("too_far"), format!("hand origin {d:.3} m from the object origin (limit {max_distance} m)")));
                 }
                 Ok(())
             }
         }
+    }
+
+    /// Hand–object contacts for the analytics, about the object's COM in its frame.
+    fn contacts(&self, source: ContactSource) -> Vec<Contact> {
+        let ids = &self.world.ids;
+        let geom_body = self.world.model.geom_bodyid();
+        let hand: Vec<usize> = match source {
+            ContactSource::Fingers => ids.finger_bodies.to_vec(),
+            ContactSource::Hand => vec![ids.hand_body, ids.finger_bodies[0], ids.finger_bodies[1]],
+        };
+        let b = ids.object_body;
+        let frame = pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b]);
+        let com = Point3::from(self.data.xipos()[b]);
+        let mut contacts = Vec::new();
+        for (i, c) in self.data.contact().iter().enumerate() {
+            let bodies = [geom_body[c.geom[0] as usize] as usize, geom_body[c.geom[1] as usize] as usize];
+            let Some(object_side) = bodies.iter().position(|&body| body == b) else { continue };
+            if !hand.contains(&bodies[1 - object_side]) {
+                continue;
+            }
+            // MuJoCo's normal points from the first geom to the second; ours into the object.
+            let sign = if object_side == 1 { 1.0 } else { -1.0 };
+            let normal = Vector3::new(c.frame[0], c.frame[1], c.frame[2]) * sign;
+            let torsion = if c.dim >= 4 { c.friction[1] } else { 0.0 };
+            let force = self.data.contact_force(i)[0];
+            contacts.push(Contact::from_world(Point3::from(c.pos), normal, &frame, com, [c.friction[0], torsion], force));
+        }
+        contacts
     }
 
     /// One protocol step (`substeps` MuJoCo steps) with the hand target at `target`.
@@ -395,4 +580,19 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
 /// Minimum-jerk interpolation 10τ³ − 15τ⁴ + 6τ⁵ (zero speed and acceleration at both ends).
 fn min_jerk(tau: f64) -> f64 {
     tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+}
+
+/// A rotation uniform on SO(3) (Shoemake's method).
+fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
+    let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    UnitQuaternion::from_quaternion(Quaternion::new(b * (TAU * u3).cos(), a * (TAU * u2).sin(), a * (TAU * u2).cos(), b * (TAU * u3).sin()))
+}
+
+/// A direction uniform on the unit sphere.
+fn random_axis(rng: &mut impl Rng) -> Vector3<f64> {
+    let z: f64 = rng.random_range(-1.0..=1.0);
+    let phi = rng.random_range(0.0..TAU);
+    let r = (1.0 - z * z).sqrt();
+    Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }

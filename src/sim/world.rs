@@ -27,6 +27,8 @@ pub struct World {
     pub model: MjModel,
     pub ids: Ids,
     pub object_mass: f64,
+    /// Radius of the sphere about the object's COM that holds all its collision geoms, m.
+    pub object_radius: f64,
 }
 
 impl World {
@@ -34,7 +36,8 @@ impl World {
         let model = MjModel::from_xml_string(xml).map_err(|e| anyhow!("MuJoCo rejected the scene: {e}"))?;
         let ids = Ids::find(&model)?;
         let object_mass = model.body_mass()[ids.object_body];
-        Ok(Self { model, ids, object_mass })
+        let object_radius = bounding_radius(&model, ids.object_body);
+        Ok(Self { model, ids, object_mass, object_radius })
     }
 
     pub fn new_data(&self) -> MjData<&MjModel> {
@@ -73,4 +76,14 @@ impl Ids {
             tcp: Vector3::new(tcp[0], tcp[1], tcp[2]),
         })
     }
+}
+
+/// From MuJoCo's per-geom bounding spheres: the largest |geom centre − COM| + geom radius.
+fn bounding_radius(model: &MjModel, body: usize) -> f64 {
+    let com = Vector3::from(model.body_ipos()[body]);
+    let (bodies, positions, radii, contype) = (model.geom_bodyid(), model.geom_pos(), model.geom_rbound(), model.geom_contype());
+    (0..bodies.len())
+        .filter(|&g| bodies[g] as usize == body && contype[g] != 0)
+        .map(|g| (Vector3::from(positions[g]) - com).norm() + radii[g])
+        .fold(0.0, f64::max)
 }
