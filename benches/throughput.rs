@@ -36,7 +36,7 @@ fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u6
         grasps
             .par_iter()
             .enumerate()
-            .map_init(|| world.new_data(), |data, (i, g)| run_trial(&world, data, protocol, g, i as u64).steps)
+            .map_init(|| world.new_data(), |data, (i, g)| run_trial(&world, data, protocol, g, i as u64, u64::MAX).steps)
             .sum()
     });
     (start.elapsed().as_secs_f64(), steps)

@@ -1,23 +1,26 @@
 //! Batch evaluation: objects one after another, each object's grasps in parallel on a rayon
 //! pool with one `MjData` per worker over the object's shared `MjModel`. Results are written in
-//! input order, batch by batch, so the output does not depend on the thread count and a killed
-//! run resumes where it stopped.
+//! input order, batch by batch, and counted as they are written, so the output does not depend
+//! on the thread count, memory does not grow with the run, and a killed run resumes where it
+//! stopped.
 
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use rand::SeedableRng;
 use rand::seq::index::sample;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::acronym::AcronymObject;
 use crate::inputs::grasp_file::read_grasp_file;
-use crate::object::PreparedObject;
-use crate::report::jsonl::{RecordWriter, keys, read_records};
+use crate::object::{GeometryStats, PreparedObject};
+use crate::progress::Progress;
+use crate::report::jsonl::{RecordWriter, for_each_record};
 use crate::report::record::{GraspRecord, RecordContext};
-use crate::report::summary::{ObjectError, ObjectSummary, RunSummary, Tally};
+use crate::report::summary::{ObjectError, ObjectSummary, RunSummary, TallyCounter};
 use crate::sim::protocol::Protocol;
 use crate::sim::trial::run_trial;
 
@@ -35,14 +38,44 @@ pub struct EvalOptions {
     pub seed: u64,
     /// At most this many grasps per object, a seeded random subset in input order.
     pub sample: Option<usize>,
+    /// Evaluate only this shard of the objects.
+    pub shard: Option<Shard>,
+    /// Protocol steps after which a trial is stopped as a simulation error.
+    pub step_budget: u64,
     pub out_dir: PathBuf,
     pub cache_dir: Option<PathBuf>,
     pub decomposition: DecompositionParams,
     pub quiet: bool,
 }
 
+/// Far above any preset's length (`thesis` runs 3500 steps, `full` about 7000).
+pub const DEFAULT_STEP_BUDGET: u64 = 100_000;
+
 pub const RESULTS_FILE: &str = "grasps.jsonl";
 pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Shard `index` of `count`: the objects whose position in the run's object list is
+/// `index` modulo `count` (objects are never split, so each shard is a complete run).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `i/n` with 0 ≤ i < n.
+    pub fn parse(text: &str) -> Result<Shard> {
+        let parsed = text.split_once('/').and_then(|(i, n)| Some((i.trim().parse().ok()?, n.trim().parse().ok()?)));
+        match parsed {
+            Some((index, count)) if index < count => Ok(Shard { index, count }),
+            _ => bail!("--shard {text}: expected i/n with 0 ≤ i < n, e.g. 0/4"),
+        }
+    }
+
+    pub fn select<T: Clone>(&self, items: &[T]) -> Vec<T> {
+        items.iter().skip(self.index).step_by(self.count).cloned().collect()
+    }
+}
 
 /// All `grasps/*.h5` (and `grasps/<Class>/*.h5`) under a dataset root, sorted.
 pub fn dataset_objects(root: &Path) -> Result<Vec<PathBuf>> {
@@ -69,56 +102,72 @@ pub fn dataset_objects(root: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The object name a file stands for (its stem), also when it cannot be read.
+pub fn object_stem(h5: &Path) -> String {
+    h5.file_stem().map_or_else(|| h5.display().to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// What an earlier, interrupted run in the output folder already finished, per object.
+#[derive(Default)]
+struct Finished {
+    done: HashMap<String, HashSet<usize>>,
+    counts: HashMap<String, TallyCounter>,
+    /// Bytes of the results file that hold complete records.
+    complete_bytes: u64,
+}
+
+impl Finished {
+    fn read(path: &Path, options: &EvalOptions) -> Result<Finished> {
+        let mut finished = Finished::default();
+        finished.complete_bytes = for_each_record(path, |r, _| {
+            check_same_run(&r, options, path)?;
+            finished.done.entry(r.object.clone()).or_default().insert(r.grasp_index);
+            finished.counts.entry(r.object.clone()).or_default().add(&r);
+            Ok(())
+        })?;
+        Ok(finished)
+    }
+}
+
 pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     if options.grasps_file.is_some() && options.objects.len() != 1 {
         bail!("--grasps evaluates one object: name exactly one OBJECT.h5");
     }
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
     let results_path = options.out_dir.join(RESULTS_FILE);
-    let existing = read_records(&results_path)?;
-    check_same_run(&existing, options, &results_path)?;
-    let done = keys(&existing);
-    let mut writer = RecordWriter::resume(&results_path, &existing)?;
+    let mut finished = Finished::read(&results_path, options)?;
+    let mut writer = RecordWriter::resume(&results_path, finished.complete_bytes)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(options.threads).build()?;
-    let mut records = existing;
+    let objects = options.shard.map_or_else(|| options.objects.clone(), |s| s.select(&options.objects));
+    let progress = Progress::new(options.quiet, objects.len());
     let mut summaries = Vec::new();
     let mut errors = Vec::new();
-    for (n, h5) in options.objects.iter().enumerate() {
-        let started = Instant::now();
-        let mut fresh = Vec::new();
-        let result = evaluate_object(h5, options, &done, &pool, &mut writer, &mut fresh);
-        let new_count = fresh.len();
-        records.extend(fresh);
-        match result {
-            Ok((name, class, geometry)) => {
-                let tally = Tally::of(records.iter().filter(|r| r.object == name));
-                if !options.quiet {
-                    let rate = new_count as f64 / started.elapsed().as_secs_f64();
-                    eprintln!(
-                        "[{}/{}] {name}: {} grasps, {:.1}% success ({new_count} simulated, {rate:.1} grasps/s)",
-                        n + 1,
-                        options.objects.len(),
-                        tally.grasps,
-                        100.0 * tally.success_rate
-                    );
-                }
-                summaries.push(ObjectSummary { object: name, class, tally, geometry });
+    let mut total = TallyCounter::default();
+    for (n, h5) in objects.iter().enumerate() {
+        let stem = object_stem(h5);
+        let done = finished.done.remove(&stem).unwrap_or_default();
+        let mut counts = finished.counts.remove(&stem).unwrap_or_default();
+        match evaluate_object(h5, options, &done, &mut counts, &pool, &mut writer, &progress, n) {
+            Ok(ObjectDone { name, class, geometry }) => {
+                total.merge(&counts);
+                summaries.push(ObjectSummary { object: name, class, tally: counts.tally(), geometry });
             }
             Err(e) => {
-                let object = h5.file_stem().map_or_else(|| h5.display().to_string(), |s| s.to_string_lossy().into_owned());
-                eprintln!("[{}/{}] error: {e:#}", n + 1, options.objects.len());
-                errors.push(ObjectError { object, error: format!("{e:#}") });
+                progress.line(&format!("[{}/{}] error: {e:#}", n + 1, objects.len()));
+                errors.push(ObjectError { object: stem, error: format!("{e:#}") });
             }
         }
     }
     let summary = RunSummary {
-        schema: crate::report::summary::SUMMARY_SCHEMA,
-        mjgrasp_version: crate::VERSION,
-        mujoco_version: crate::MUJOCO_VERSION,
+        schema: crate::report::summary::SUMMARY_SCHEMA.into(),
+        mjgrasp_version: crate::VERSION.into(),
+        mujoco_version: crate::MUJOCO_VERSION.into(),
         seed: options.seed,
         protocol: options.protocol.clone(),
         decomposition: options.decomposition.clone(),
-        total: Tally::of(records.iter().filter(|r| summaries.iter().any(|s| s.object == r.object))),
+        shard: options.shard,
+        inputs: objects.iter().map(|h5| object_stem(h5)).collect(),
+        total: total.tally(),
         objects: summaries,
         errors,
     };
@@ -126,10 +175,8 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     Ok(summary)
 }
 
-fn check_same_run(existing: &[GraspRecord], options: &EvalOptions, path: &Path) -> Result<()> {
-    if let Some(r) = existing.iter().find(|r| {
-        r.protocol != options.protocol.name || r.protocol_version != options.protocol.version || r.seed != options.seed
-    }) {
+fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result<()> {
+    if r.protocol != options.protocol.name || r.protocol_version != options.protocol.version || r.seed != options.seed {
         bail!(
             "{}: holds results of another run (protocol {} v{}, seed {}); resume with the same settings or choose a new --out",
             path.display(),
@@ -141,18 +188,24 @@ fn check_same_run(existing: &[GraspRecord], options: &EvalOptions, path: &Path) 
     Ok(())
 }
 
-type ObjectIdentity = (String, String, crate::object::GeometryStats);
+struct ObjectDone {
+    name: String,
+    class: String,
+    geometry: GeometryStats,
+}
 
-
-/// Evaluates the grasps of one object that are not yet in `done`, appending their records.
+/// Evaluates the grasps of one object that are not in `done`, writing and counting their records.
+#[allow(clippy::too_many_arguments)]
 fn evaluate_object(
     h5: &Path,
     options: &EvalOptions,
-    done: &std::collections::HashSet<(String, usize)>,
+    done: &HashSet<usize>,
+    counts: &mut TallyCounter,
     pool: &rayon::ThreadPool,
     writer: &mut RecordWriter,
-    fresh: &mut Vec<GraspRecord>,
-) -> Result<ObjectIdentity> {
+    progress: &Progress,
+    position: usize,
+) -> Result<ObjectDone> {
     let mut source = AcronymObject::read(h5, &options.dataset_root)?;
     let mut scores = None;
     if let Some(file) = &options.grasps_file {
@@ -162,8 +215,7 @@ fn evaluate_object(
         scores = set.scores;
     }
     let (name, class) = (source.name.clone(), source.class.clone());
-    let indices = select(source.grasps.len(), options.sample, options.seed);
-    let todo: Vec<usize> = indices.into_iter().filter(|&i| !done.contains(&(name.clone(), i))).collect();
+    let todo: Vec<usize> = select(source.grasps.len(), options.sample, options.seed).into_iter().filter(|i| !done.contains(i)).collect();
     let object = PreparedObject::load(source, &options.decomposition, options.cache_dir.as_deref())?;
     let world = object.world(&options.protocol)?;
     let context = RecordContext {
@@ -173,37 +225,48 @@ fn evaluate_object(
         protocol_version: options.protocol.version,
         seed: options.seed,
     };
-    let grasps = &object.source.grasps;
-    if todo.is_empty() {
-        return Ok((name, class, object.geometry));
-    }
-    let labels = object.source.labels.as_deref();
+    let (grasps, labels) = (&object.source.grasps, object.source.labels.as_deref());
+    let mut shown = progress.object(position, &name, todo.len());
+    let mut simulated = 0;
     for batch in todo.chunks(WRITE_BATCH) {
+        let bar = shown.bar();
         let records: Vec<GraspRecord> = pool.install(|| {
             batch
                 .par_iter()
                 .map_init(
                     || world.new_data(),
                     |data, &i| {
-                        let outcome = run_trial(&world, data, &options.protocol, &grasps[i], grasp_seed(options.seed, &name, i));
-                        let label = labels.map(|l| l[i]);
+                        let seed = grasp_seed(options.seed, &name, i);
+                        let outcome = run_trial(&world, data, &options.protocol, &grasps[i], seed, options.step_budget);
+                        if let Some(bar) = bar {
+                            bar.inc(1);
+                        }
                         let score = scores.as_ref().map(|s: &Vec<f64>| s[i]);
-                        GraspRecord::from_outcome(outcome, &context, i, label, score)
+                        GraspRecord::from_outcome(outcome, &context, i, labels.map(|l| l[i]), score)
                     },
                 )
                 .collect()
         });
         writer.write_batch(&records)?;
-        fresh.extend(records);
+        records.iter().for_each(|r| counts.add(r));
+        simulated += records.len();
+        shown.batch_done(simulated);
     }
-    Ok((name, class, object.geometry))
+    let tally = counts.tally();
+    let line = shown.finish(&format!("{} grasps, {:.1}% success", tally.grasps, 100.0 * tally.success_rate), simulated);
+    progress.line(&line);
+    Ok(ObjectDone { name, class, geometry: object.geometry })
 }
 
 /// The seed of one grasp's trial: from the run seed, the object and the row, so that a grasp
 /// draws the same perturbations whatever else runs, on any thread, resumed or not.
 pub fn grasp_seed(run_seed: u64, object: &str, grasp_index: usize) -> u64 {
     use sha2::{Digest, Sha256};
-    let digest = Sha256::new().chain_update(run_seed.to_le_bytes()).chain_update(object.as_bytes()).chain_update((grasp_index as u64).to_le_bytes()).finalize();
+    let digest = Sha256::new()
+        .chain_update(run_seed.to_le_bytes())
+        .chain_update(object.as_bytes())
+        .chain_update((grasp_index as u64).to_le_bytes())
+        .finalize();
     u64::from_le_bytes(digest[..8].try_into().expect("8 bytes"))
 }
 

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand};
 
-use mjgrasp::batch::{EvalOptions, dataset_objects, evaluate};
+use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
 use mjgrasp::sim::protocol::{PRESETS, Protocol};
 
@@ -33,6 +33,15 @@ enum Command {
         grasps: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
+    },
+    /// Join the output folders of `eval --shard i/n` runs into the output of the whole run.
+    Merge {
+        /// The shards' output folders (all n of them, any order).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder for the merged grasps.jsonl and summary.json.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Print a protocol's parameters as JSON.
     Protocol {
@@ -66,12 +75,18 @@ struct EvalArgs {
     /// Evaluate at most N grasps per object (a seeded random subset).
     #[arg(long, value_name = "N")]
     sample: Option<usize>,
+    /// Evaluate only shard i of n: the objects at positions i, i+n, … (merge with `mjgrasp merge`).
+    #[arg(long, value_name = "i/n", value_parser = parse_shard)]
+    shard: Option<Shard>,
+    /// Stop a trial after this many protocol steps, as a simulation error.
+    #[arg(long, value_name = "STEPS", default_value_t = DEFAULT_STEP_BUDGET)]
+    step_budget: u64,
     /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
     #[arg(long)]
     cache: Option<PathBuf>,
     #[command(flatten)]
     decomposition: DecompositionArgs,
-    /// No per-object progress lines.
+    /// No progress bar or progress lines.
     #[arg(long)]
     quiet: bool,
     /// ACRONYM files to evaluate [default: all grasps/*.h5 under --dataset].
@@ -116,6 +131,10 @@ struct SceneArgs {
     cache: Option<PathBuf>,
 }
 
+fn parse_shard(text: &str) -> Result<Shard, String> {
+    Shard::parse(text).map_err(|e| e.to_string())
+}
+
 fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -139,6 +158,8 @@ fn run(cli: Cli) -> Result<()> {
                 threads: args.threads.max(1),
                 seed: args.seed,
                 sample: args.sample,
+                shard: args.shard,
+                step_budget: args.step_budget,
                 out_dir: args.out,
                 cache_dir: args.cache.or_else(default_cache_dir),
                 decomposition: args.decomposition.params(),
@@ -169,6 +190,12 @@ fn run(cli: Cli) -> Result<()> {
             for h5 in mjgrasp::demo::write_demo_dataset(&out, grasps, seed)? {
                 println!("{}", h5.display());
             }
+            Ok(())
+        }
+        Command::Merge { shards, out } => {
+            let summary = mjgrasp::merge::merge(&shards, &out)?;
+            print!("{}", summary.human());
+            println!("results: {}", out.display());
             Ok(())
         }
         Command::Protocol { name } => {

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::{Decomposition, DecompositionParams};
 use crate::geometry::mass::{ACRONYM_DENSITY, mesh_mass_properties};
@@ -23,7 +23,7 @@ pub struct PreparedObject {
 }
 
 /// How well the hulls stand for the mesh; reported per object.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GeometryStats {
     pub hull_count: usize,
     pub mesh_volume: f64,

@@ -28,7 +28,7 @@ fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
     // From above (approach −z, so the palm cannot carry the box), fingers closing along x
     // across the 4 cm side, the palm bar 4 mm above the box.
     let grasp = Pose::new(Vector3::new(0.0, 0.0, 0.1), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
-    let outcome = run_trial(&world, &mut data, protocol, &grasp, 0);
+    let outcome = run_trial(&world, &mut data, protocol, &grasp, 0, u64::MAX);
     let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
     assert!(!matches!(stage, Some("sim_error" | "start_penetration" | "nothing_grasped")), "{outcome:?}");
     outcome.success

@@ -8,6 +8,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
+use crate::batch::Shard;
 use crate::geometry::decomposition::DecompositionParams;
 use crate::object::GeometryStats;
 use crate::report::agreement::{Agreement, Confusion};
@@ -55,7 +56,7 @@ pub struct ForceClosure {
     pub median_epsilon: Option<f64>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ObjectSummary {
     pub object: String,
     pub class: String,
@@ -64,20 +65,24 @@ pub struct ObjectSummary {
     pub geometry: GeometryStats,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ObjectError {
     pub object: String,
     pub error: String,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSummary {
-    pub schema: &'static str,
-    pub mjgrasp_version: &'static str,
-    pub mujoco_version: &'static str,
+    pub schema: String,
+    pub mjgrasp_version: String,
+    pub mujoco_version: String,
     pub seed: u64,
     pub protocol: Protocol,
     pub decomposition: DecompositionParams,
+    /// The shard this run evaluated; null for a whole (or merged) run.
+    pub shard: Option<Shard>,
+    /// The objects this run was given, in order (evaluated or failed).
+    pub inputs: Vec<String>,
     pub objects: Vec<ObjectSummary>,
     /// Pooled over all objects.
     pub total: Tally,
@@ -87,62 +92,101 @@ pub struct RunSummary {
 
 impl Tally {
     pub fn of<'a>(records: impl IntoIterator<Item = &'a GraspRecord>) -> Self {
-        let mut grasps = 0;
-        let mut successes = 0;
-        let mut failed_stages = BTreeMap::new();
-        let mut confusion = Confusion::default();
-        let (mut perturbed, mut robust, mut lost_at) = (false, 0, BTreeMap::new());
-        let (mut analysed, mut in_closure, mut published) = (false, 0, 0);
-        let (mut sigma_min, mut epsilon) = (Vec::new(), Vec::new());
-        for r in records {
-            perturbed |= r.k.is_some();
-            if r.robust == Some(true) {
-                robust += 1;
-            }
-            if let Some(stage) = &r.robust_failed_stage {
-                *lost_at.entry(stage.clone()).or_insert(0) += 1;
-            }
-            if let Some(q) = &r.quality {
-                analysed = true;
-                if r.success {
-                    in_closure += q.force_closure as u64;
-                    published += q.force_closure_published as u64;
-                    sigma_min.push(q.sigma_min);
-                    epsilon.push(q.epsilon);
-                }
-            }
-            grasps += 1;
-            successes += r.success as u64;
-            if let Some(stage) = &r.failed_stage {
-                *failed_stages.entry(stage.clone()).or_insert(0) += 1;
-            }
-            if let Some(label) = r.label {
-                confusion.add(r.success, label);
+        let mut counter = TallyCounter::default();
+        records.into_iter().for_each(|r| counter.add(r));
+        counter.tally()
+    }
+}
+
+/// Counts records one at a time, so a run's summary never needs its records in memory (only
+/// σ_min and ε of successful grasps are kept, for the medians).
+#[derive(Debug, Clone, Default)]
+pub struct TallyCounter {
+    grasps: u64,
+    successes: u64,
+    failed_stages: BTreeMap<String, u64>,
+    confusion: Confusion,
+    perturbed: bool,
+    robust: u64,
+    lost_at: BTreeMap<String, u64>,
+    analysed: bool,
+    in_closure: u64,
+    published: u64,
+    sigma_min: Vec<f64>,
+    epsilon: Vec<f64>,
+}
+
+impl TallyCounter {
+    pub fn add(&mut self, r: &GraspRecord) {
+        self.grasps += 1;
+        self.successes += r.success as u64;
+        if let Some(stage) = &r.failed_stage {
+            *self.failed_stages.entry(stage.clone()).or_insert(0) += 1;
+        }
+        if let Some(label) = r.label {
+            self.confusion.add(r.success, label);
+        }
+        self.perturbed |= r.k.is_some();
+        self.robust += (r.robust == Some(true)) as u64;
+        if let Some(stage) = &r.robust_failed_stage {
+            *self.lost_at.entry(stage.clone()).or_insert(0) += 1;
+        }
+        if let Some(q) = &r.quality {
+            self.analysed = true;
+            if r.success {
+                self.in_closure += q.force_closure as u64;
+                self.published += q.force_closure_published as u64;
+                self.sigma_min.push(q.sigma_min);
+                self.epsilon.push(q.epsilon);
             }
         }
+    }
+
+    /// Adds everything `other` counted.
+    pub fn merge(&mut self, other: &TallyCounter) {
+        self.grasps += other.grasps;
+        self.successes += other.successes;
+        for (stage, n) in &other.failed_stages {
+            *self.failed_stages.entry(stage.clone()).or_insert(0) += n;
+        }
+        self.confusion.merge(&other.confusion);
+        self.perturbed |= other.perturbed;
+        self.robust += other.robust;
+        for (stage, n) in &other.lost_at {
+            *self.lost_at.entry(stage.clone()).or_insert(0) += n;
+        }
+        self.analysed |= other.analysed;
+        self.in_closure += other.in_closure;
+        self.published += other.published;
+        self.sigma_min.extend_from_slice(&other.sigma_min);
+        self.epsilon.extend_from_slice(&other.epsilon);
+    }
+
+    pub fn tally(&self) -> Tally {
         let share = |n: u64, of: u64| if of > 0 { n as f64 / of as f64 } else { 0.0 };
-        let robustness = perturbed.then(|| Robustness {
-            robust,
-            absolute: share(robust, grasps),
-            relative: share(robust, successes),
-            lost_at,
+        let (grasps, successes) = (self.grasps, self.successes);
+        let robustness = self.perturbed.then(|| Robustness {
+            robust: self.robust,
+            absolute: share(self.robust, grasps),
+            relative: share(self.robust, successes),
+            lost_at: self.lost_at.clone(),
         });
-        let force_closure = analysed.then(|| ForceClosure {
-            in_closure,
-            absolute: share(in_closure, grasps),
-            relative: share(in_closure, successes),
-            published,
-            published_absolute: share(published, grasps),
-            published_relative: share(published, successes),
-            median_sigma_min: median(sigma_min),
-            median_epsilon: median(epsilon),
+        let force_closure = self.analysed.then(|| ForceClosure {
+            in_closure: self.in_closure,
+            absolute: share(self.in_closure, grasps),
+            relative: share(self.in_closure, successes),
+            published: self.published,
+            published_absolute: share(self.published, grasps),
+            published_relative: share(self.published, successes),
+            median_sigma_min: median(self.sigma_min.clone()),
+            median_epsilon: median(self.epsilon.clone()),
         });
         Tally {
             grasps,
             successes,
             success_rate: share(successes, grasps),
-            failed_stages,
-            agreement: confusion.agreement(),
+            failed_stages: self.failed_stages.clone(),
+            agreement: self.confusion.agreement(),
             robustness,
             force_closure,
         }

@@ -64,9 +64,11 @@ pub struct TrialOutcome {
 }
 
 /// Runs `protocol` for one grasp pose on a worker's own `data`. `seed` drives everything
-/// random in the trial (k, perturbation directions, test wrenches).
-pub fn run_trial(world: &World, data: &mut MjData<&MjModel>, protocol: &Protocol, grasp: &Pose, seed: u64) -> TrialOutcome {
+/// random in the trial (k, perturbation directions, test wrenches); a trial still running after
+/// `step_budget` protocol steps ends as a simulation error.
+pub fn run_trial(world: &World, data: &mut MjData<&MjModel>, protocol: &Protocol, grasp: &Pose, seed: u64, step_budget: u64) -> TrialOutcome {
     let mut sim = Sim::start(world, data, protocol, grasp, seed);
+    sim.step_budget = step_budget;
     let result = sim.run();
     let mut measurements = std::mem::take(&mut sim.measurements);
     measurements.hand_object_distance = Some(sim.hand_object_distance());
@@ -108,6 +110,7 @@ struct Sim<'w, 'd, 'm> {
     rng: ChaCha8Rng,
     quality_rng: ChaCha8Rng,
     quality: Option<GraspQuality>,
+    step_budget: u64,
 }
 
 #[derive(Clone, Copy)]
@@ -161,6 +164,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             rng,
             quality_rng,
             quality: None,
+            step_budget: u64::MAX,
         }
     }
 
@@ -508,10 +512,16 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             self.data.step();
         }
         self.steps += 1;
+        if self.steps > self.step_budget {
+            return Err(fail("sim_error", format!("step budget of {} steps exceeded", self.step_budget)));
+        }
         self.check_stable()
     }
 
+    /// MuJoCo's instability warnings, a non-finite state, or a speed no grasp can reach.
     fn check_stable(&self) -> StageResult {
+        /// m/s or rad/s; ejected objects reach tens.
+        const DIVERGING_SPEED: f64 = 1e3;
         const NAMES: [&str; 8] = [
             "inertia", "contact buffer full", "constraint buffer full", "visual geom buffer full",
             "bad qpos", "bad qvel", "bad qacc", "bad ctrl",
@@ -520,8 +530,11 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         if let Some(k) = [1usize, 2, 4, 5, 6].into_iter().find(|&k| warnings[k].number > 0) {
             return Err(fail("sim_error", format!("MuJoCo warning: {} at step {}", NAMES[k], self.steps)));
         }
-        if self.data.qpos().iter().any(|v| !v.is_finite()) {
+        if self.data.qpos().iter().chain(self.data.qvel()).any(|v| !v.is_finite()) {
             return Err(fail("sim_error", format!("non-finite state at step {}", self.steps)));
+        }
+        if let Some(v) = self.data.qvel().iter().find(|v| v.abs() > DIVERGING_SPEED) {
+            return Err(fail("sim_error", format!("diverging: a speed of {v:.3e} at step {}", self.steps)));
         }
         Ok(())
     }
