@@ -147,13 +147,19 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         let stem = object_stem(h5);
         let done = finished.done.remove(&stem).unwrap_or_default();
         let mut counts = finished.counts.remove(&stem).unwrap_or_default();
-        match evaluate_object(h5, options, &done, &mut counts, &pool, &mut writer, &progress, n) {
+        // A panic in a dependency (decomposition, a reader) costs this object only.
+        let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            evaluate_object(h5, options, &done, &mut counts, &pool, &mut writer, &progress, n)
+        }));
+        let result = attempt.unwrap_or_else(|panic| Err(anyhow::anyhow!("{}: internal error: {}", h5.display(), panic_message(&panic))));
+        match result {
             Ok(ObjectDone { name, class, geometry }) => {
                 total.merge(&counts);
                 summaries.push(ObjectSummary { object: name, class, tally: counts.tally(), geometry });
             }
             Err(e) => {
-                progress.line(&format!("[{}/{}] error: {e:#}", n + 1, objects.len()));
+                // Errors are not progress: shown even with --quiet.
+                eprintln!("[{}/{}] error: {e:#}", n + 1, objects.len());
                 errors.push(ObjectError { object: stem, error: format!("{e:#}") });
             }
         }
@@ -173,6 +179,10 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     };
     summary.write(&options.out_dir.join(SUMMARY_FILE))?;
     Ok(summary)
+}
+
+fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
+    panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into())
 }
 
 fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result<()> {

@@ -1,0 +1,165 @@
+//! Mutation fuzzing of every input reader: valid files, truncated, bit-flipped, overwritten and
+//! spliced, thousands of times from a fixed seed. A reader may reject a file but never panic.
+//! `MJGRASP_FUZZ_ITERATIONS` (default 400 per format) runs longer campaigns.
+
+mod common;
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+
+use mjgrasp::inputs::acronym::AcronymObject;
+use mjgrasp::inputs::grasp_file::{read_grasp_file, write_npy};
+use mjgrasp::inputs::mesh::TriMesh;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn iterations() -> usize {
+    std::env::var("MJGRASP_FUZZ_ITERATIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(400)
+}
+
+fn mutate(original: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
+    let mut bytes = original.to_vec();
+    for _ in 0..rng.random_range(1..=3) {
+        if bytes.is_empty() {
+            break;
+        }
+        let at = rng.random_range(0..bytes.len());
+        match rng.random_range(0..5) {
+            0 => bytes.truncate(at),
+            1 => {
+                for _ in 0..rng.random_range(1..=8) {
+                    let i = rng.random_range(0..bytes.len());
+                    bytes[i] ^= 1 << rng.random_range(0..8);
+                }
+            }
+            2 => {
+                let end = (at + rng.random_range(1..64)).min(bytes.len());
+                rng.fill(&mut bytes[at..end]);
+            }
+            3 => {
+                let end = (at + rng.random_range(1..256)).min(bytes.len());
+                let chunk = bytes[at..end].to_vec();
+                let to = rng.random_range(0..bytes.len());
+                bytes.splice(to..to, chunk);
+            }
+            _ => {
+                // Numbers that often break parsers: huge sizes, negative lengths, NaN.
+                let value: [u8; 8] = [u64::MAX.to_le_bytes(), 0x7ff8_0000_0000_0001u64.to_le_bytes(), (1u64 << 40).to_le_bytes()][rng.random_range(0..3)];
+                let end = (at + 8).min(bytes.len());
+                bytes[at..end].copy_from_slice(&value[..end - at]);
+            }
+        }
+    }
+    bytes
+}
+
+/// Feeds `iterations()` mutants of `original` to `read` (through a file named `name`);
+/// returns (accepted, rejected) counts and fails on any panic.
+fn fuzz(original: &[u8], dir: &Path, name: &str, seed: u64, read: impl Fn(&Path) -> bool) -> (usize, usize) {
+    let path = dir.join(name);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut accepted, mut rejected) = (0, 0);
+    for i in 0..iterations() {
+        let mutant = mutate(original, &mut rng);
+        std::fs::write(&path, &mutant).unwrap();
+        match catch_unwind(AssertUnwindSafe(|| read(&path))) {
+            Ok(true) => accepted += 1,
+            Ok(false) => rejected += 1,
+            Err(_) => {
+                let kept = dir.join(format!("panic-{i}-{name}"));
+                std::fs::copy(&path, &kept).unwrap();
+                panic!("{name}: reader panicked on mutant {i} (kept as {})", kept.display());
+            }
+        }
+    }
+    eprintln!("{name}: {accepted} mutants accepted, {rejected} rejected, no panic");
+    (accepted, rejected)
+}
+
+#[test]
+fn acronym_h5_reader_never_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = common::demo_dataset(dir.path(), 8);
+    let original = std::fs::read(root.join("grasps/Mug_demo_mug_1.0.h5")).unwrap();
+    let (_, rejected) = fuzz(&original, &root.join("grasps"), "Mug_fuzz_1.0.h5", 1, |p| AcronymObject::read(p, &root).is_ok());
+    assert!(rejected > 0, "no mutant was rejected: the mutations do not reach the reader");
+}
+
+#[test]
+fn grasp_file_readers_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let poses: Vec<_> = (0..6).map(|i| mjgrasp::geometry::pose::Pose::new(nalgebra::Vector3::new(0.01 * i as f64, 0.0, 0.1), nalgebra::Vector3::new(0.1, 0.2, 0.3))).collect();
+    let npy = dir.path().join("valid.npy");
+    write_npy(&npy, &poses).unwrap();
+    let npy_bytes = std::fs::read(&npy).unwrap();
+    fuzz(&npy_bytes, dir.path(), "fuzz.npy", 2, |p| read_grasp_file(p).is_ok());
+
+    let npz = dir.path().join("valid.npz");
+    {
+        let array = ndarray::Array3::<f64>::from_shape_fn((6, 4, 4), |(i, r, c)| poses[i].to_homogeneous()[(r, c)]);
+        let mut writer = ndarray_npy::NpzWriter::new(std::fs::File::create(&npz).unwrap());
+        writer.add_array("grasps", &array).unwrap();
+        writer.finish().unwrap();
+    }
+    fuzz(&std::fs::read(&npz).unwrap(), dir.path(), "fuzz.npz", 3, |p| read_grasp_file(p).is_ok());
+
+    let json = serde_json::json!({
+        "grasps": poses.iter().map(|p| { let m = p.to_homogeneous(); (0..4).map(|r| (0..4).map(|c| m[(r, c)]).collect::<Vec<_>>()).collect::<Vec<_>>() }).collect::<Vec<_>>(),
+        "scores": [0.9, 0.8, 0.7, 0.6, 0.5, 0.4]
+    });
+    let json_bytes = serde_json::to_vec(&json).unwrap();
+    std::fs::write(dir.path().join("valid.json"), &json_bytes).unwrap();
+    assert!(read_grasp_file(&dir.path().join("valid.json")).is_ok(), "the JSON seed must be valid");
+    fuzz(&json_bytes, dir.path(), "fuzz.json", 4, |p| read_grasp_file(p).is_ok());
+}
+
+#[test]
+fn mesh_readers_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = common::demo_dataset(dir.path(), 1);
+    let obj = std::fs::read(root.join("meshes/Mug/demo_mug.obj")).unwrap();
+    fuzz(&obj, dir.path(), "fuzz.obj", 5, |p| TriMesh::load(p, 1.0).is_ok());
+
+    let mesh = TriMesh::load(&root.join("meshes/Box/demo_box.obj"), 1.0).unwrap();
+    let triangles: Vec<stl_io::Triangle> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let v = t.map(|i| {
+                let p = mesh.vertices[i as usize];
+                stl_io::Vertex::new([p[0] as f32, p[1] as f32, p[2] as f32])
+            });
+            stl_io::Triangle { normal: stl_io::Normal::new([0.0, 0.0, 1.0]), vertices: v }
+        })
+        .collect();
+    let mut stl = Vec::new();
+    stl_io::write_stl(&mut stl, triangles.iter()).unwrap();
+    fuzz(&stl, dir.path(), "fuzz.stl", 6, |p| TriMesh::load(p, 1.0).is_ok());
+}
+
+/// Meshes the OBJ reader accepts go on to mass properties and V-HACD, which must not panic either.
+#[test]
+fn accepted_broken_meshes_do_not_panic_the_geometry() {
+    use mjgrasp::geometry::decomposition::{Decomposition, DecompositionParams};
+    use mjgrasp::geometry::mass::mesh_mass_properties;
+    let dir = tempfile::tempdir().unwrap();
+    let root = common::demo_dataset(dir.path(), 1);
+    let original = std::fs::read(root.join("meshes/Mug/demo_mug.obj")).unwrap();
+    let path = dir.path().join("fuzz.obj");
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let params = DecompositionParams { resolution: 24, ..DecompositionParams::default() };
+    let (mut decomposed, mut tried) = (0, 0);
+    while decomposed < iterations() / 20 && tried < iterations() * 20 {
+        tried += 1;
+        std::fs::write(&path, mutate(&original, &mut rng)).unwrap();
+        let Ok(mesh) = TriMesh::load(&path, 1.0) else { continue };
+        decomposed += 1;
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            let _ = mesh_mass_properties(&mesh, 150.0);
+            let _ = Decomposition::of_mesh(&mesh, &params, None);
+        }));
+        assert!(result.is_ok(), "geometry panicked on an accepted mesh (mutant {tried})");
+    }
+    eprintln!("{decomposed} accepted broken meshes decomposed without a panic");
+    assert!(decomposed > 0);
+}
