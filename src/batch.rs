@@ -16,11 +16,12 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::acronym::AcronymObject;
 use crate::inputs::grasp_file::read_grasp_file;
+use crate::metrics::emd::{EmdParams, emd_dataset_baseline, emd_to_dataset};
 use crate::object::{GeometryStats, PreparedObject};
 use crate::progress::Progress;
 use crate::report::jsonl::{RecordWriter, for_each_record};
 use crate::report::record::{GraspRecord, RecordContext};
-use crate::report::summary::{ObjectError, ObjectSummary, RunSummary, TallyCounter};
+use crate::report::summary::{EmdReport, ObjectError, ObjectSummary, RunSummary, TallyCounter};
 use crate::sim::protocol::Protocol;
 use crate::sim::trial::run_trial;
 
@@ -38,6 +39,8 @@ pub struct EvalOptions {
     pub seed: u64,
     /// At most this many grasps per object, a seeded random subset in input order.
     pub sample: Option<usize>,
+    /// EMD of a generated set (`grasps_file`) against the object's labelled-good dataset grasps.
+    pub emd: EmdParams,
     /// Evaluate only this shard of the objects.
     pub shard: Option<Shard>,
     /// Protocol steps after which a trial is stopped as a simulation error.
@@ -153,9 +156,9 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         }));
         let result = attempt.unwrap_or_else(|panic| Err(anyhow::anyhow!("{}: internal error: {}", h5.display(), panic_message(&panic))));
         match result {
-            Ok(ObjectDone { name, class, geometry }) => {
+            Ok(ObjectDone { name, class, geometry, emd }) => {
                 total.merge(&counts);
-                summaries.push(ObjectSummary { object: name, class, tally: counts.tally(), geometry });
+                summaries.push(ObjectSummary { object: name, class, tally: counts.tally(), geometry, emd });
             }
             Err(e) => {
                 // Errors are not progress: shown even with --quiet.
@@ -202,6 +205,7 @@ struct ObjectDone {
     name: String,
     class: String,
     geometry: GeometryStats,
+    emd: Option<EmdReport>,
 }
 
 /// Evaluates the grasps of one object that are not in `done`, writing and counting their records.
@@ -218,14 +222,19 @@ fn evaluate_object(
 ) -> Result<ObjectDone> {
     let mut source = AcronymObject::read(h5, &options.dataset_root)?;
     let mut scores = None;
+    let mut dataset_good = Vec::new();
     if let Some(file) = &options.grasps_file {
         let set = read_grasp_file(file)?;
+        if let Some(labels) = &source.labels {
+            dataset_good = source.grasps.iter().zip(labels).filter(|(_, good)| **good).map(|(g, _)| *g).collect();
+        }
         source.grasps = set.poses;
         source.labels = None;
         scores = set.scores;
     }
     let (name, class) = (source.name.clone(), source.class.clone());
-    let todo: Vec<usize> = select(source.grasps.len(), options.sample, options.seed).into_iter().filter(|i| !done.contains(i)).collect();
+    let selected = select(source.grasps.len(), options.sample, options.seed);
+    let todo: Vec<usize> = selected.iter().copied().filter(|i| !done.contains(i)).collect();
     let object = PreparedObject::load(source, &options.decomposition, options.cache_dir.as_deref())?;
     let world = object.world(&options.protocol)?;
     let context = RecordContext {
@@ -265,7 +274,18 @@ fn evaluate_object(
     let tally = counts.tally();
     let line = shown.finish(&format!("{} grasps, {:.1}% success", tally.grasps, 100.0 * tally.success_rate), simulated);
     progress.line(&line);
-    Ok(ObjectDone { name, class, geometry: object.geometry })
+    let evaluated: Vec<_> = selected.iter().map(|&i| grasps[i]).collect();
+    let emd = (!dataset_good.is_empty()).then(|| emd_report(&evaluated, &dataset_good, options, &name)).transpose()?;
+    Ok(ObjectDone { name, class, geometry: object.geometry, emd })
+}
+
+/// EMD of the evaluated generated grasps to the dataset's good grasps, and the dataset-to-dataset
+/// baseline for the same number of grasps.
+fn emd_report(set: &[crate::geometry::pose::Pose], good: &[crate::geometry::pose::Pose], options: &EvalOptions, name: &str) -> Result<EmdReport> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(grasp_seed(options.seed, name, usize::MAX));
+    let to_dataset = emd_to_dataset(set, good, &options.emd, &mut rng).map_err(anyhow::Error::msg)?;
+    let dataset_baseline = emd_dataset_baseline(good, set.len(), &options.emd, &mut rng).map_err(anyhow::Error::msg)?;
+    Ok(EmdReport { params: options.emd, to_dataset, dataset_baseline, dataset_grasps: good.len() })
 }
 
 /// The seed of one grasp's trial: from the run seed, the object and the row, so that a grasp

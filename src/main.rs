@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
+use mjgrasp::metrics::emd::EmdParams;
 use mjgrasp::sim::protocol::{PRESETS, Protocol};
 
 #[derive(Parser)]
@@ -75,6 +76,8 @@ struct EvalArgs {
     /// Evaluate at most N grasps per object (a seeded random subset).
     #[arg(long, value_name = "N")]
     sample: Option<usize>,
+    #[command(flatten)]
+    emd: EmdArgs,
     /// Evaluate only shard i of n: the objects at positions i, i+n, … (merge with `mjgrasp merge`).
     #[arg(long, value_name = "i/n", value_parser = parse_shard)]
     shard: Option<Shard>,
@@ -91,6 +94,34 @@ struct EvalArgs {
     quiet: bool,
     /// ACRONYM files to evaluate [default: all grasps/*.h5 under --dataset].
     objects: Vec<PathBuf>,
+}
+
+/// EMD of a `--grasps` set to the dataset's good grasps (recorded in the summary).
+#[derive(clap::Args)]
+struct EmdArgs {
+    /// Bootstrap episodes.
+    #[arg(long, default_value_t = EmdParams::default().episodes)]
+    emd_episodes: usize,
+    /// Weight of the translation term (per metre).
+    #[arg(long, default_value_t = 1.0)]
+    emd_translation_weight: f64,
+    /// Weight of the rotation term (1 − cos θ).
+    #[arg(long, default_value_t = 1.0)]
+    emd_rotation_weight: f64,
+    /// Treat a grasp and its 180° turn about the approach axis as the same grasp.
+    #[arg(long)]
+    emd_symmetric: bool,
+}
+
+impl EmdArgs {
+    fn params(&self) -> EmdParams {
+        EmdParams {
+            translation_weight: self.emd_translation_weight,
+            rotation_weight: self.emd_rotation_weight,
+            symmetric: self.emd_symmetric,
+            episodes: self.emd_episodes,
+        }
+    }
 }
 
 /// V-HACD settings (recorded in the summary).
@@ -158,6 +189,7 @@ fn run(cli: Cli) -> Result<()> {
                 threads: args.threads.max(1),
                 seed: args.seed,
                 sample: args.sample,
+                emd: args.emd.params(),
                 shard: args.shard,
                 step_budget: args.step_budget,
                 out_dir: args.out,

@@ -5,6 +5,7 @@
 
 pub mod closure;
 pub mod contact;
+pub mod emd;
 pub mod grasp_matrix;
 pub mod hull;
 pub mod quality;

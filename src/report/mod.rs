@@ -1,6 +1,7 @@
 //! Reports: per-grasp records (JSONL), run summaries (JSON) and agreement with labels.
 
 pub mod agreement;
+pub mod compare;
 pub mod jsonl;
 pub mod record;
 pub mod summary;

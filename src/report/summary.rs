@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::batch::Shard;
 use crate::geometry::decomposition::DecompositionParams;
+use crate::metrics::emd::{EmdParams, EmdStats};
 use crate::object::GeometryStats;
 use crate::report::agreement::{Agreement, Confusion};
 use crate::report::record::GraspRecord;
@@ -63,6 +64,20 @@ pub struct ObjectSummary {
     #[serde(flatten)]
     pub tally: Tally,
     pub geometry: GeometryStats,
+    /// For a generated grasp set of an object with labelled dataset grasps.
+    #[serde(default)]
+    pub emd: Option<EmdReport>,
+}
+
+/// EMD of a generated set to the dataset's good grasps (`object_in_gripper` = 1), and the
+/// "EMD-DD" baseline: one fixed draw of as many dataset grasps against fresh draws.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct EmdReport {
+    pub params: EmdParams,
+    pub to_dataset: EmdStats,
+    pub dataset_baseline: EmdStats,
+    /// Good grasps in the dataset.
+    pub dataset_grasps: usize,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
