@@ -15,7 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::acronym::AcronymObject;
-use crate::inputs::grasp_file::read_grasp_file;
+use crate::inputs::conventions::GraspFormat;
+use crate::inputs::grasp_file::read_grasp_file_as;
 use crate::metrics::emd::{EmdParams, emd_dataset_baseline, emd_to_dataset};
 use crate::object::{GeometryStats, PreparedObject};
 use crate::progress::Progress;
@@ -34,6 +35,8 @@ pub struct EvalOptions {
     pub objects: Vec<PathBuf>,
     /// Evaluate this grasp file instead of the dataset grasps (needs exactly one object).
     pub grasps_file: Option<PathBuf>,
+    /// The layout of `grasps_file`.
+    pub grasps_format: GraspFormat,
     pub protocol: Protocol,
     pub threads: usize,
     pub seed: u64,
@@ -224,7 +227,7 @@ fn evaluate_object(
     let mut scores = None;
     let mut dataset_good = Vec::new();
     if let Some(file) = &options.grasps_file {
-        let set = read_grasp_file(file)?;
+        let set = read_grasp_file_as(file, options.grasps_format)?;
         if let Some(labels) = &source.labels {
             dataset_good = source.grasps.iter().zip(labels).filter(|(_, good)| **good).map(|(g, _)| *g).collect();
         }

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
+use mjgrasp::inputs::conventions::GraspFormat;
 use mjgrasp::metrics::emd::EmdParams;
 use mjgrasp::sim::protocol::{PRESETS, Protocol};
 
@@ -73,6 +74,9 @@ struct EvalArgs {
     /// Evaluate this generated grasp set (.npy, .npz, .json, .h5) for the one named object.
     #[arg(long)]
     grasps: Option<PathBuf>,
+    /// Layout of the --grasps file (a generator's convention).
+    #[arg(long, value_enum, default_value = "acronym", requires = "grasps")]
+    format: GraspFormat,
     /// Evaluate at most N grasps per object (a seeded random subset).
     #[arg(long, value_name = "N")]
     sample: Option<usize>,
@@ -182,6 +186,7 @@ fn run(cli: Cli) -> Result<()> {
                 dataset_root: args.dataset,
                 objects,
                 grasps_file: args.grasps,
+                grasps_format: args.format,
                 protocol: match &args.protocol_file {
                     Some(file) => Protocol::from_file(file)?,
                     None => protocol(&args.protocol)?,

@@ -4,6 +4,8 @@
 //! - `.npz`: the array named `grasps` (else `transforms`, else the only array in the archive);
 //! - `.json`: `{"grasps": [[[4×4]], …], "scores": [..]?}` or a bare list of 4×4 matrices
 //!   (documented in docs/formats.md).
+//! Other generators' layouts are read with a [`GraspFormat`] preset ([`read_grasp_file_as`]):
+//! rows in `.npy`/`.npz`, `.csv` or `.json` (a list of rows).
 //! Every pose is validated (see [`crate::geometry::pose`]); errors name the file and the grasp.
 
 use std::fs::File;
@@ -16,6 +18,7 @@ use ndarray_npy::{NpzReader, ReadNpyExt};
 use serde::Deserialize;
 
 use crate::geometry::pose::{Pose, poses_from_rows};
+use crate::inputs::conventions::{GraspFormat, convert_rows};
 
 /// A grasp set with optional per-grasp confidence scores.
 #[derive(Debug, Clone)]
@@ -24,6 +27,32 @@ pub struct GraspSet {
     pub scores: Option<Vec<f64>>,
 }
 
+/// Reads a grasp set in the given layout.
+pub fn read_grasp_file_as(path: &Path, format: GraspFormat) -> Result<GraspSet> {
+    if format == GraspFormat::Acronym {
+        return read_grasp_file(path);
+    }
+    if !path.is_file() {
+        bail!("{}: grasp file not found", path.display());
+    }
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let rows = match ext.as_deref() {
+        Some("npy") => read_npy_array(path),
+        Some("npz") => read_npz_array(path).map(|(a, _, _)| a),
+        Some("csv") => read_csv_rows(path),
+        Some("json") => read_json_rows(path),
+        _ => Err(anyhow!("unsupported file type for format {} (expected .npy, .npz, .csv or .json)", format.name())),
+    };
+    rows.and_then(|array| {
+        let shape = array.shape().to_vec();
+        let values: Vec<f64> = array.iter().copied().collect();
+        let (poses, scores) = convert_rows(format, &values, &shape)?;
+        Ok(GraspSet { poses, scores })
+    })
+    .with_context(|| format!("{}: invalid {} grasp file", path.display(), format.name()))
+}
+
+/// Reads a grasp set of ACRONYM `[N,4,4]` matrices.
 pub fn read_grasp_file(path: &Path) -> Result<GraspSet> {
     if !path.is_file() {
         bail!("{}: grasp file not found", path.display());
@@ -50,6 +79,10 @@ fn from_array(array: ArrayD<f64>) -> Result<Vec<Pose>> {
 }
 
 fn read_npy(path: &Path) -> Result<GraspSet> {
+    Ok(GraspSet { poses: from_array(read_npy_array(path)?)?, scores: None })
+}
+
+fn read_npy_array(path: &Path) -> Result<ArrayD<f64>> {
     let open = || File::open(path).map(BufReader::new);
     let array = match ArrayD::<f64>::read_npy(open()?) {
         Ok(a) => a,
@@ -57,10 +90,18 @@ fn read_npy(path: &Path) -> Result<GraspSet> {
             .map_err(|e| anyhow!("not a float32/float64 .npy array: {e}"))?
             .mapv(f64::from),
     };
-    Ok(GraspSet { poses: from_array(array)?, scores: None })
+    Ok(array)
 }
 
 fn read_npz(path: &Path) -> Result<GraspSet> {
+    let (array, name, scores) = read_npz_array(path)?;
+    let poses = from_array(array).with_context(|| format!("array `{name}`"))?;
+    check_scores(&scores, poses.len())?;
+    Ok(GraspSet { poses, scores })
+}
+
+/// The grasp array of an archive, its name, and its `scores` when present.
+fn read_npz_array(path: &Path) -> Result<(ArrayD<f64>, String, Option<Vec<f64>>)> {
     let mut npz = NpzReader::new(File::open(path)?).map_err(|e| anyhow!("not a .npz archive: {e}"))?;
     let names = npz.names().map_err(|e| anyhow!("{e}"))?;
     let pick = |stem: &str| names.iter().find(|n| n.trim_end_matches(".npy") == stem).cloned();
@@ -79,9 +120,36 @@ fn read_npz(path: &Path) -> Result<GraspSet> {
         Some(n) => Some(npz.by_name::<ndarray::OwnedRepr<f64>, ndarray::Ix1>(&n).map_err(|e| anyhow!("`{n}`: {e}"))?.to_vec()),
         None => None,
     };
-    let poses = from_array(array).with_context(|| format!("array `{name}`"))?;
-    check_scores(&scores, poses.len())?;
-    Ok(GraspSet { poses, scores })
+    Ok((array, name, scores))
+}
+
+/// Comma-separated rows of numbers; a first line that is not numeric is a header.
+fn read_csv_rows(path: &Path) -> Result<ArrayD<f64>> {
+    let text = std::fs::read_to_string(path)?;
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let parsed: Result<Vec<f64>, _> = line.split(',').map(|v| v.trim().parse::<f64>()).collect();
+        match parsed {
+            Ok(row) => rows.push(row),
+            Err(_) if i == 0 => continue,
+            Err(e) => bail!("line {}: {e}", i + 1),
+        }
+    }
+    rows_to_array(rows)
+}
+
+fn read_json_rows(path: &Path) -> Result<ArrayD<f64>> {
+    let rows: Vec<Vec<f64>> = serde_json::from_str(&std::fs::read_to_string(path)?).map_err(|e| anyhow!("expected a list of rows of numbers: {e}"))?;
+    rows_to_array(rows)
+}
+
+fn rows_to_array(rows: Vec<Vec<f64>>) -> Result<ArrayD<f64>> {
+    let width = rows.first().map_or(0, Vec::len);
+    if let Some(i) = rows.iter().position(|r| r.len() != width) {
+        bail!("row {i} has {} values, the first has {width}", rows[i].len());
+    }
+    let n = rows.len();
+    Ok(ArrayD::from_shape_vec(vec![n, width], rows.into_iter().flatten().collect())?)
 }
 
 #[derive(Deserialize)]

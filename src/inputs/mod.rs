@@ -1,5 +1,6 @@
 //! Inputs: ACRONYM object files, meshes and generated grasp sets.
 
 pub mod acronym;
+pub mod conventions;
 pub mod grasp_file;
 pub mod mesh;

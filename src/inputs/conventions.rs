@@ -1,0 +1,119 @@
+//! Grasp layouts of generators other than ACRONYM's `[N,4,4]`, each a named preset that turns its
+//! rows into poses of the ACRONYM hand frame (origin at the flange, +z approach, fingers on ±x):
+//! - `graspldm`: `[N,6]` rows `[tx, ty, tz, p1, p2, p3]`, p the modified Rodrigues parameters of
+//!   the rotation (GraspLDM), already in the ACRONYM frame;
+//! - `graspnet`: `[N,17]` GraspNet-1Billion rows `[score, width, height, depth, R (9, row-major),
+//!   t (3), object_id]`. Its gripper frame has +x approach and the fingers on ±y, and t lies
+//!   `depth` behind the fingertips; the flange is 0.1122 m (ACRONYM's fingertip) behind them;
+//! - `pose-quat`: `[N,7]` or `[N,8]` rows `[x, y, z, qw, qx, qy, qz (, score)]` in the ACRONYM frame
+//!   (`.csv` with an optional header line, `.json` list of rows, or `.npy`).
+//! Every pose is validated as [`crate::geometry::pose::pose_from_matrix`] does.
+
+use anyhow::{Result, bail};
+use clap::ValueEnum;
+use nalgebra::{Matrix3, Matrix4, Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::pose::{Pose, pose_from_matrix};
+
+/// How the rows of a grasp file map to ACRONYM hand poses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum GraspFormat {
+    /// `[N,4,4]` homogeneous matrices in the ACRONYM frame (SE(3)-DiffusionFields, CGDF, GraspLDM's matrices).
+    Acronym,
+    /// `[N,6]` rows of translation and modified Rodrigues parameters.
+    Graspldm,
+    /// `[N,17]` GraspNet-1Billion rows.
+    Graspnet,
+    /// `[N,7|8]` rows of position, quaternion (w first) and an optional score.
+    PoseQuat,
+}
+
+/// ACRONYM's fingertip distance from the flange along the approach axis, m.
+const FINGERTIP_DEPTH: f64 = 0.1122;
+
+/// Converts `rows` (`values` row-major, `width` per row) into poses and optional scores.
+pub fn convert_rows(format: GraspFormat, values: &[f64], shape: &[usize]) -> Result<(Vec<Pose>, Option<Vec<f64>>)> {
+    let width = match (format, shape) {
+        (GraspFormat::Graspldm, [_, 6]) => 6,
+        (GraspFormat::Graspnet, [_, 17]) => 17,
+        (GraspFormat::PoseQuat, [_, w @ (7 | 8)]) => *w,
+        (GraspFormat::Acronym, _) => bail!("internal: acronym matrices are not rows"),
+        _ => bail!("format {} expects {}, found shape {shape:?}", format.name(), format.expected_shape()),
+    };
+    let mut poses = Vec::with_capacity(values.len() / width);
+    let mut scores = Vec::new();
+    for (i, row) in values.chunks_exact(width).enumerate() {
+        if row.iter().any(|v| !v.is_finite()) {
+            bail!("grasp {i}: NaN or infinite entries");
+        }
+        let (matrix, score) = match format {
+            GraspFormat::Graspldm => (graspldm(row), None),
+            GraspFormat::Graspnet => (graspnet(row), Some(row[0])),
+            GraspFormat::PoseQuat => (pose_quat(row).map_err(|e| anyhow::anyhow!("grasp {i}: {e}"))?, row.get(7).copied()),
+            GraspFormat::Acronym => unreachable!(),
+        };
+        poses.push(pose_from_matrix(&matrix).map_err(|e| anyhow::anyhow!("grasp {i}: {e}"))?);
+        scores.extend(score);
+    }
+    Ok((poses, (!scores.is_empty()).then_some(scores)))
+}
+
+impl GraspFormat {
+    pub fn name(self) -> &'static str {
+        match self {
+            GraspFormat::Acronym => "acronym",
+            GraspFormat::Graspldm => "graspldm",
+            GraspFormat::Graspnet => "graspnet",
+            GraspFormat::PoseQuat => "pose-quat",
+        }
+    }
+
+    fn expected_shape(self) -> &'static str {
+        match self {
+            GraspFormat::Acronym => "[N,4,4]",
+            GraspFormat::Graspldm => "[N,6] rows [t, MRP]",
+            GraspFormat::Graspnet => "[N,17] GraspNet-1Billion rows",
+            GraspFormat::PoseQuat => "[N,7] or [N,8] rows [x,y,z,qw,qx,qy,qz(,score)]",
+        }
+    }
+}
+
+fn homogeneous(rotation: &Matrix3<f64>, translation: &Vector3<f64>) -> Matrix4<f64> {
+    let mut m = Matrix4::identity();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(rotation);
+    m.fixed_view_mut::<3, 1>(0, 3).copy_from(translation);
+    m
+}
+
+/// q = ((1 − |p|²), 2p) / (1 + |p|²).
+fn graspldm(row: &[f64]) -> Matrix4<f64> {
+    let p = Vector3::new(row[3], row[4], row[5]);
+    let n2 = p.norm_squared();
+    let q = Quaternion::new(1.0 - n2, 2.0 * p.x, 2.0 * p.y, 2.0 * p.z) / (1.0 + n2);
+    let rotation = UnitQuaternion::new_unchecked(q).to_rotation_matrix().into_inner();
+    homogeneous(&rotation, &Vector3::new(row[0], row[1], row[2]))
+}
+
+/// ACRONYM axes from GraspNet's: x_A = y_G (closing), y_A = z_G, z_A = x_G (approach).
+fn graspnet(row: &[f64]) -> Matrix4<f64> {
+    let r_g = Matrix3::from_row_slice(&row[4..13]);
+    let t_g = Vector3::new(row[13], row[14], row[15]);
+    let depth = row[3];
+    let axes = Matrix3::from_columns(&[Vector3::y(), Vector3::z(), Vector3::x()]);
+    let r_a = r_g * axes;
+    let approach = r_g.column(0).into_owned();
+    let flange = t_g + approach * (depth - FINGERTIP_DEPTH);
+    homogeneous(&r_a, &flange)
+}
+
+fn pose_quat(row: &[f64]) -> Result<Matrix4<f64>> {
+    let q = Quaternion::new(row[3], row[4], row[5], row[6]);
+    let norm = q.norm();
+    if (norm - 1.0).abs() > 1e-3 {
+        bail!("quaternion norm {norm:.4} is not 1 (order is w, x, y, z)");
+    }
+    let pose = Pose::from_parts(Translation3::new(row[0], row[1], row[2]), UnitQuaternion::from_quaternion(q));
+    Ok(pose.to_homogeneous())
+}

@@ -1,0 +1,120 @@
+//! Every generator layout read from a fixture file gives the poses it was written from; a file
+//! of the wrong shape or convention is refused with a message naming it.
+
+use mjgrasp::geometry::pose::Pose;
+use mjgrasp::inputs::conventions::GraspFormat;
+use mjgrasp::inputs::grasp_file::{read_grasp_file_as, write_npy};
+use nalgebra::{Translation3, UnitQuaternion};
+
+fn poses() -> Vec<Pose> {
+    (0..5)
+        .map(|i| {
+            let f = i as f64;
+            Pose::from_parts(Translation3::new(0.01 * f, -0.02, 0.1 + 0.005 * f), UnitQuaternion::from_euler_angles(0.3 * f, -0.2, 0.1 + 0.4 * f))
+        })
+        .collect()
+}
+
+fn assert_same(read: &[Pose], expected: &[Pose]) {
+    assert_eq!(read.len(), expected.len());
+    for (a, b) in read.iter().zip(expected) {
+        assert!((a.translation.vector - b.translation.vector).norm() < 1e-9, "{a} vs {b}");
+        assert!(a.rotation.angle_to(&b.rotation) < 1e-9, "{a} vs {b}");
+    }
+}
+
+fn write_rows_npy(path: &std::path::Path, rows: &[Vec<f64>]) {
+    let array = ndarray::Array2::from_shape_vec((rows.len(), rows[0].len()), rows.concat()).unwrap();
+    ndarray_npy::write_npy(path, &array).unwrap();
+}
+
+#[test]
+fn graspldm_translation_and_mrp_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<Vec<f64>> = poses()
+        .iter()
+        .map(|p| {
+            let q = p.rotation.into_inner();
+            let q = if q.w < 0.0 { -q } else { q };
+            let t = p.translation.vector;
+            vec![t.x, t.y, t.z, q.i / (1.0 + q.w), q.j / (1.0 + q.w), q.k / (1.0 + q.w)]
+        })
+        .collect();
+    let path = dir.path().join("graspldm.npy");
+    write_rows_npy(&path, &rows);
+    assert_same(&read_grasp_file_as(&path, GraspFormat::Graspldm).unwrap().poses, &poses());
+}
+
+#[test]
+fn graspnet_rows_change_frame_and_keep_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let depth = 0.03;
+    let rows: Vec<Vec<f64>> = poses()
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let r = p.rotation.to_rotation_matrix().into_inner();
+            // GraspNet: x = approach (ACRONYM z), y = closing (ACRONYM x), z = ACRONYM y.
+            let (x, y, z) = (r.column(2), r.column(0), r.column(1));
+            let centre = p.translation.vector + r.column(2) * (0.1122 - depth);
+            let mut row = vec![0.5 + 0.1 * i as f64, 0.08, 0.02, depth];
+            for k in 0..3 {
+                row.extend([x[k], y[k], z[k]]);
+            }
+            row.extend([centre.x, centre.y, centre.z, 7.0]);
+            row
+        })
+        .collect();
+    let path = dir.path().join("graspnet.npy");
+    write_rows_npy(&path, &rows);
+    let set = read_grasp_file_as(&path, GraspFormat::Graspnet).unwrap();
+    assert_same(&set.poses, &poses());
+    assert_eq!(set.scores.unwrap()[2], 0.7);
+}
+
+#[test]
+fn pose_quat_csv_with_header_and_json_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<Vec<f64>> = poses()
+        .iter()
+        .map(|p| {
+            let (t, q) = (p.translation.vector, p.rotation.into_inner());
+            vec![t.x, t.y, t.z, q.w, q.i, q.j, q.k, 0.9]
+        })
+        .collect();
+    let csv = dir.path().join("grasps.csv");
+    let body: Vec<String> = rows.iter().map(|r| r.iter().map(|v| format!("{v:.17e}")).collect::<Vec<_>>().join(",")).collect();
+    std::fs::write(&csv, format!("x,y,z,qw,qx,qy,qz,score\n{}\n", body.join("\n"))).unwrap();
+    let set = read_grasp_file_as(&csv, GraspFormat::PoseQuat).unwrap();
+    assert_same(&set.poses, &poses());
+    assert_eq!(set.scores.unwrap(), vec![0.9; 5]);
+    let json = dir.path().join("grasps.json");
+    std::fs::write(&json, serde_json::to_string(&rows).unwrap()).unwrap();
+    assert_same(&read_grasp_file_as(&json, GraspFormat::PoseQuat).unwrap().poses, &poses());
+}
+
+#[test]
+fn wrong_shapes_and_conventions_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let matrices = dir.path().join("matrices.npy");
+    write_npy(&matrices, &poses()).unwrap();
+    let err = format!("{:#}", read_grasp_file_as(&matrices, GraspFormat::Graspldm).unwrap_err());
+    assert!(err.contains("matrices.npy") && err.contains("graspldm expects [N,6]") && err.contains("[5, 4, 4]"), "{err}");
+
+    // Quaternions written x, y, z, w by mistake: the "w" column is not a unit quaternion's.
+    let xyzw = dir.path().join("xyzw.csv");
+    std::fs::write(&xyzw, "0,0,0.1,0.5,0.5,0.5,0.6\n").unwrap();
+    let err = format!("{:#}", read_grasp_file_as(&xyzw, GraspFormat::PoseQuat).unwrap_err());
+    assert!(err.contains("xyzw.csv") && err.contains("grasp 0") && err.contains("order is w, x, y, z"), "{err}");
+
+    // A GraspNet row whose rotation is not orthonormal.
+    let mut row = vec![1.0, 0.08, 0.02, 0.02, 1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.1, 0.0];
+    let bad = dir.path().join("graspnet.npy");
+    write_rows_npy(&bad, &[row.clone()]);
+    let err = format!("{:#}", read_grasp_file_as(&bad, GraspFormat::Graspnet).unwrap_err());
+    assert!(err.contains("graspnet.npy") && err.contains("not orthonormal"), "{err}");
+    row.truncate(16);
+    write_rows_npy(&bad, &[row]);
+    let err = format!("{:#}", read_grasp_file_as(&bad, GraspFormat::Graspnet).unwrap_err());
+    assert!(err.contains("expects [N,17]"), "{err}");
+}
