@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::acronym::AcronymObject;
-use crate::inputs::conventions::GraspFormat;
+use crate::inputs::manifest::GraspSets;
 use crate::inputs::grasp_file::read_grasp_file_as;
 use crate::metrics::emd::{EmdParams, emd_dataset_baseline, emd_to_dataset};
 use crate::object::{GeometryStats, PreparedObject};
@@ -29,20 +29,20 @@ use crate::sim::trial::run_trial;
 /// Grasps simulated between two writes of the results file.
 const WRITE_BATCH: usize = 256;
 
+#[derive(Clone)]
 pub struct EvalOptions {
     pub dataset_root: PathBuf,
     /// ACRONYM h5 files to evaluate.
     pub objects: Vec<PathBuf>,
-    /// Evaluate this grasp file instead of the dataset grasps (needs exactly one object).
-    pub grasps_file: Option<PathBuf>,
-    /// The layout of `grasps_file`.
-    pub grasps_format: GraspFormat,
+    /// Generated grasp sets to evaluate instead of the dataset grasps, by object stem; objects
+    /// without one are refused.
+    pub grasp_sets: Option<GraspSets>,
     pub protocol: Protocol,
     pub threads: usize,
     pub seed: u64,
     /// At most this many grasps per object, a seeded random subset in input order.
     pub sample: Option<usize>,
-    /// EMD of a generated set (`grasps_file`) against the object's labelled-good dataset grasps.
+    /// EMD of a generated set (`grasp_sets`) against the object's labelled-good dataset grasps.
     pub emd: EmdParams,
     /// Evaluate only this shard of the objects.
     pub shard: Option<Shard>,
@@ -136,8 +136,10 @@ impl Finished {
 }
 
 pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
-    if options.grasps_file.is_some() && options.objects.len() != 1 {
-        bail!("--grasps evaluates one object: name exactly one OBJECT.h5");
+    if let Some(sets) = &options.grasp_sets {
+        if let Some(h5) = options.objects.iter().find(|h5| !sets.files.contains_key(&object_stem(h5))) {
+            bail!("{}: no generated grasp set given for this object", h5.display());
+        }
     }
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
     let results_path = options.out_dir.join(RESULTS_FILE);
@@ -226,8 +228,8 @@ fn evaluate_object(
     let mut source = AcronymObject::read(h5, &options.dataset_root)?;
     let mut scores = None;
     let mut dataset_good = Vec::new();
-    if let Some(file) = &options.grasps_file {
-        let set = read_grasp_file_as(file, options.grasps_format)?;
+    if let Some(sets) = &options.grasp_sets {
+        let set = read_grasp_file_as(&sets.files[&object_stem(h5)], sets.format)?;
         if let Some(labels) = &source.labels {
             dataset_good = source.grasps.iter().zip(labels).filter(|(_, good)| **good).map(|(g, _)| *g).collect();
         }

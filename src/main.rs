@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, anyhow};
 use clap::{Parser, Subcommand};
 
-use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate};
+use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate, object_stem};
+use mjgrasp::inputs::manifest::{GraspSets, Subset, read_manifest};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
 use mjgrasp::inputs::conventions::GraspFormat;
 use mjgrasp::metrics::emd::EmdParams;
@@ -71,11 +72,18 @@ struct EvalArgs {
     /// Output folder; an unfinished run in it is resumed.
     #[arg(long)]
     out: PathBuf,
-    /// Evaluate this generated grasp set (.npy, .npz, .json, .h5) for the one named object.
-    #[arg(long)]
+    /// Evaluate this generated grasp set (.npy, .npz, .json, .csv, .h5) for the one named object.
+    #[arg(long, conflicts_with = "manifest")]
     grasps: Option<PathBuf>,
+    /// Evaluate the grasp sets of several models (JSON: model → object → file), each into
+    /// OUT/<model>/.
+    #[arg(long, value_name = "FILE")]
+    manifest: Option<PathBuf>,
+    /// Only these objects: `subset1` or `mugs` (the thesis's subsets) or a class list (Mug,Bowl).
+    #[arg(long)]
+    subset: Option<String>,
     /// Layout of the --grasps file (a generator's convention).
-    #[arg(long, value_enum, default_value = "acronym", requires = "grasps")]
+    #[arg(long, value_enum, default_value = "acronym")]
     format: GraspFormat,
     /// Evaluate at most N grasps per object (a seeded random subset).
     #[arg(long, value_name = "N")]
@@ -178,35 +186,68 @@ fn protocol(name: &str) -> Result<Protocol> {
     Protocol::preset(name).ok_or_else(|| anyhow!("unknown protocol {name}"))
 }
 
+fn eval(args: EvalArgs) -> Result<()> {
+    let mut objects = if args.objects.is_empty() { dataset_objects(&args.dataset)? } else { args.objects.clone() };
+    if let Some(subset) = &args.subset {
+        objects = Subset::parse(subset).select(&objects);
+        if objects.is_empty() {
+            anyhow::bail!("--subset {subset}: no object of {} belongs to it", args.dataset.display());
+        }
+    }
+    let base = EvalOptions {
+        dataset_root: args.dataset.clone(),
+        objects: objects.clone(),
+        grasp_sets: None,
+        protocol: match &args.protocol_file {
+            Some(file) => Protocol::from_file(file)?,
+            None => protocol(&args.protocol)?,
+        },
+        threads: args.threads.max(1),
+        seed: args.seed,
+        sample: args.sample,
+        emd: args.emd.params(),
+        shard: args.shard,
+        step_budget: args.step_budget,
+        out_dir: args.out.clone(),
+        cache_dir: args.cache.clone().or_else(default_cache_dir),
+        decomposition: args.decomposition.params(),
+        quiet: args.quiet,
+    };
+    // One run per model: each into its own folder, over the objects it has grasps for.
+    let runs: Vec<EvalOptions> = match (&args.grasps, &args.manifest) {
+        (Some(file), _) => {
+            let [object] = objects.as_slice() else { anyhow::bail!("--grasps evaluates one object: name exactly one OBJECT.h5") };
+            let files = [(object_stem(object), file.clone())].into();
+            vec![EvalOptions { grasp_sets: Some(GraspSets { format: args.format, files }), ..base }]
+        }
+        (None, Some(manifest)) => read_manifest(manifest)?
+            .into_iter()
+            .map(|(model, sets)| {
+                let known: Vec<String> = objects.iter().map(|h5| object_stem(h5)).collect();
+                if let Some(missing) = sets.files.keys().find(|o| args.subset.is_none() && !known.contains(o)) {
+                    anyhow::bail!("{}: model {model}: object {missing} is not among the objects to evaluate", manifest.display());
+                }
+                Ok(EvalOptions {
+                objects: objects.iter().filter(|h5| sets.files.contains_key(&object_stem(h5))).cloned().collect(),
+                out_dir: args.out.join(&model),
+                grasp_sets: Some(sets),
+                ..base.clone()
+            })
+            })
+            .collect::<Result<_>>()?,
+        (None, None) => vec![base],
+    };
+    for options in &runs {
+        let summary = evaluate(options)?;
+        print!("{}", summary.human());
+        println!("results: {}", options.out_dir.display());
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Eval(args) => {
-            let objects = if args.objects.is_empty() { dataset_objects(&args.dataset)? } else { args.objects };
-            let options = EvalOptions {
-                dataset_root: args.dataset,
-                objects,
-                grasps_file: args.grasps,
-                grasps_format: args.format,
-                protocol: match &args.protocol_file {
-                    Some(file) => Protocol::from_file(file)?,
-                    None => protocol(&args.protocol)?,
-                },
-                threads: args.threads.max(1),
-                seed: args.seed,
-                sample: args.sample,
-                emd: args.emd.params(),
-                shard: args.shard,
-                step_budget: args.step_budget,
-                out_dir: args.out,
-                cache_dir: args.cache.or_else(default_cache_dir),
-                decomposition: args.decomposition.params(),
-                quiet: args.quiet,
-            };
-            let summary = evaluate(&options)?;
-            print!("{}", summary.human());
-            println!("results: {}", options.out_dir.display());
-            Ok(())
-        }
+        Command::Eval(args) => eval(args),
         Command::Scene(args) => {
             let dataset = match args.dataset {
                 Some(d) => d,

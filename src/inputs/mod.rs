@@ -3,4 +3,5 @@
 pub mod acronym;
 pub mod conventions;
 pub mod grasp_file;
+pub mod manifest;
 pub mod mesh;
