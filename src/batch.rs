@@ -128,7 +128,7 @@ impl Finished {
         finished.complete_bytes = for_each_record(path, |r, _| {
             check_same_run(&r, options, path)?;
             finished.done.entry(r.object.clone()).or_default().insert(r.grasp_index);
-            finished.counts.entry(r.object.clone()).or_default().add(&r);
+            finished.counts.entry(r.object.clone()).or_insert_with(|| TallyCounter::for_protocol(&options.protocol)).add(&r);
             Ok(())
         })?;
         Ok(finished)
@@ -150,11 +150,11 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     let progress = Progress::new(options.quiet, objects.len());
     let mut summaries = Vec::new();
     let mut errors = Vec::new();
-    let mut total = TallyCounter::default();
+    let mut total = TallyCounter::for_protocol(&options.protocol);
     for (n, h5) in objects.iter().enumerate() {
         let stem = object_stem(h5);
         let done = finished.done.remove(&stem).unwrap_or_default();
-        let mut counts = finished.counts.remove(&stem).unwrap_or_default();
+        let mut counts = finished.counts.remove(&stem).unwrap_or_else(|| TallyCounter::for_protocol(&options.protocol));
         // A panic in a dependency (decomposition, a reader) costs this object only.
         let attempt = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             evaluate_object(h5, options, &done, &mut counts, &pool, &mut writer, &progress, n)

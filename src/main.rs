@@ -8,6 +8,8 @@ use clap::{Parser, Subcommand};
 
 use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate, object_stem};
 use mjgrasp::inputs::manifest::{GraspSets, Subset, read_manifest};
+use mjgrasp::report::paper::{ModelRow, ModelRun, write_tables};
+use mjgrasp::report::plots::{PlotData, write_plots};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
 use mjgrasp::inputs::conventions::GraspFormat;
 use mjgrasp::metrics::emd::EmdParams;
@@ -36,6 +38,10 @@ enum Command {
         grasps: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Also label the grasps with the `lift` protocol and write three models of known quality
+        /// (the good grasps, noisy copies, random poses) with a manifest under OUT/models.
+        #[arg(long)]
+        models: bool,
     },
     /// Join the output folders of `eval --shard i/n` runs into the output of the whole run.
     Merge {
@@ -45,6 +51,28 @@ enum Command {
         /// Output folder for the merged grasps.jsonl and summary.json.
         #[arg(long)]
         out: PathBuf,
+    },
+    /// Paper tables (Markdown, LaTeX, CSV, JSON) and plots (PNG, SVG) comparing models' runs.
+    Report {
+        /// Model runs: `name=folder`, or folders named after their model.
+        models: Vec<String>,
+        /// Every subfolder of this folder that holds a run (as `eval --manifest` writes them).
+        #[arg(long, value_name = "DIR")]
+        runs: Option<PathBuf>,
+        /// Output folder for the tables and plots.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Compare two result files (or output folders) grasp by grasp.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        /// Also write the whole comparison, every disagreement included, as JSON.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Disagreements listed on the terminal.
+        #[arg(long, default_value_t = 20)]
+        list: usize,
     },
     /// Print a protocol's parameters as JSON.
     Protocol {
@@ -178,6 +206,26 @@ fn parse_shard(text: &str) -> Result<Shard, String> {
     Shard::parse(text).map_err(|e| e.to_string())
 }
 
+/// Writes to stdout; a closed pipe (`mjgrasp … | head`) ends the program quietly instead of panicking.
+fn write_stdout(args: std::fmt::Arguments) {
+    use std::io::Write;
+    if let Err(e) = std::io::stdout().write_fmt(args) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("mjgrasp: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
+macro_rules! out {
+    ($($arg:tt)*) => { write_stdout(format_args!($($arg)*)) };
+}
+
+macro_rules! outln {
+    ($($arg:tt)*) => { write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
 fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -239,8 +287,32 @@ fn eval(args: EvalArgs) -> Result<()> {
     };
     for options in &runs {
         let summary = evaluate(options)?;
-        print!("{}", summary.human());
-        println!("results: {}", options.out_dir.display());
+        out!("{}", summary.human());
+        outln!("results: {}", options.out_dir.display());
+    }
+    Ok(())
+}
+
+fn report(models: Vec<String>, runs: Option<PathBuf>, out: &std::path::Path) -> Result<()> {
+    let mut list: Vec<ModelRun> = models.iter().map(|m| ModelRun::parse(m)).collect();
+    if let Some(dir) = runs {
+        let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .with_context(|| format!("{}: cannot list", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join(mjgrasp::batch::SUMMARY_FILE).is_file())
+            .collect();
+        found.sort();
+        list.extend(found.iter().map(|p| ModelRun::parse(&p.to_string_lossy())));
+    }
+    if list.is_empty() {
+        anyhow::bail!("report needs model runs: name=folder arguments or --runs DIR");
+    }
+    let rows = list.iter().map(ModelRow::of).collect::<Result<Vec<_>>>()?;
+    out!("{}", write_tables(&rows, out)?);
+    let plots = write_plots(&PlotData::read(&list, rows)?, out)?;
+    outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
+    for p in plots {
+        outln!("plot: {}", p.display());
     }
     Ok(())
 }
@@ -261,23 +333,37 @@ fn run(cli: Cli) -> Result<()> {
                 &args.out,
                 args.cache.or_else(default_cache_dir).as_deref(),
             )?;
-            println!("{}", written.display());
+            outln!("{}", written.display());
             Ok(())
         }
-        Command::Demo { out, grasps, seed } => {
+        Command::Demo { out, grasps, seed, models } => {
+            if models {
+                let manifest = mjgrasp::demo::models::write_demo_models(&out, grasps, seed, &protocol("lift")?, default_threads(), default_cache_dir())?;
+                outln!("{}", manifest.display());
+                return Ok(());
+            }
             for h5 in mjgrasp::demo::write_demo_dataset(&out, grasps, seed)? {
-                println!("{}", h5.display());
+                outln!("{}", h5.display());
             }
             Ok(())
         }
         Command::Merge { shards, out } => {
             let summary = mjgrasp::merge::merge(&shards, &out)?;
-            print!("{}", summary.human());
-            println!("results: {}", out.display());
+            out!("{}", summary.human());
+            outln!("results: {}", out.display());
+            Ok(())
+        }
+        Command::Report { models, runs, out } => report(models, runs, &out),
+        Command::Compare { a, b, json, list } => {
+            let comparison = mjgrasp::report::compare::compare(&a, &b)?;
+            out!("{}", comparison.human(list));
+            if let Some(path) = json {
+                std::fs::write(&path, serde_json::to_vec_pretty(&comparison)?).with_context(|| format!("{}: cannot write", path.display()))?;
+            }
             Ok(())
         }
         Command::Protocol { name } => {
-            println!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);
+            outln!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);
             Ok(())
         }
     }

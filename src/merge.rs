@@ -54,7 +54,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunSummary> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut writer = RecordWriter::resume(&out.join(RESULTS_FILE), 0)?;
     let longest = shards.iter().map(|s| s.summary.inputs.len()).max().unwrap_or(0);
-    let (mut objects, mut errors, mut inputs, mut total) = (Vec::new(), Vec::new(), Vec::new(), TallyCounter::default());
+    let mut total = TallyCounter::for_protocol(&shards[0].summary.protocol);
+    let (mut objects, mut errors, mut inputs) = (Vec::new(), Vec::new(), Vec::new());
     // Shard i holds the objects i, i + n, i + 2n, … of the whole run: interleave them back.
     for position in 0..longest {
         for shard in shards.iter_mut() {

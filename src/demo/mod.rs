@@ -2,6 +2,7 @@
 //! h5 files (`grasps/<Class>_<id>_<scale>.h5`, `meshes/<Class>/<id>.obj`) whose grasps come
 //! from [`sampler`]. They carry no labels: they are candidates for mjgrasp to judge.
 
+pub mod models;
 pub mod sampler;
 pub mod shapes;
 
@@ -27,6 +28,16 @@ pub fn demo_objects() -> Vec<(&'static str, &'static str, TriMesh)> {
 
 /// Writes the demo data set under `root` with `grasps_per_object` sampled grasps each.
 pub fn write_demo_dataset(root: &Path, grasps_per_object: usize, seed: u64) -> Result<Vec<std::path::PathBuf>> {
+    write_demo_dataset_labelled(root, grasps_per_object, seed, &std::collections::HashMap::new())
+}
+
+/// The same data set, with `labels` (by object stem) written as `object_in_gripper`.
+pub fn write_demo_dataset_labelled(
+    root: &Path,
+    grasps_per_object: usize,
+    seed: u64,
+    labels: &std::collections::HashMap<String, Vec<bool>>,
+) -> Result<Vec<std::path::PathBuf>> {
     let mut written = Vec::new();
     for (k, (class, id, mesh)) in demo_objects().into_iter().enumerate() {
         let mesh_rel = format!("meshes/{class}/{id}.obj");
@@ -37,7 +48,8 @@ pub fn write_demo_dataset(root: &Path, grasps_per_object: usize, seed: u64) -> R
         let (volume, mass) = mesh_mass_properties(&mesh, ACRONYM_DENSITY)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_add(k as u64));
         let grasps = sampler::sample_grasps(&mesh, grasps_per_object, &mut rng);
-        let h5 = root.join("grasps").join(format!("{class}_{id}_1.0.h5"));
+        let stem = format!("{class}_{id}_1.0");
+        let h5 = root.join("grasps").join(format!("{stem}.h5"));
         std::fs::create_dir_all(h5.parent().expect("h5 path has a folder"))?;
         write_acronym_h5(
             &h5,
@@ -49,7 +61,7 @@ pub fn write_demo_dataset(root: &Path, grasps_per_object: usize, seed: u64) -> R
                 density: ACRONYM_DENSITY,
                 friction: 1.0,
                 grasps: &grasps,
-                labels: None,
+                labels: labels.get(&stem).map(Vec::as_slice),
             },
         )?;
         written.push(h5);

@@ -3,5 +3,7 @@
 pub mod agreement;
 pub mod compare;
 pub mod jsonl;
+pub mod paper;
+pub mod plots;
 pub mod record;
 pub mod summary;

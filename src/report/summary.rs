@@ -132,6 +132,12 @@ pub struct TallyCounter {
 }
 
 impl TallyCounter {
+    /// A counter that reports robustness and force closure (zero when nothing reached them)
+    /// exactly when `protocol` measures them.
+    pub fn for_protocol(protocol: &Protocol) -> Self {
+        TallyCounter { perturbed: !protocol.robustness.is_empty(), analysed: protocol.quality.is_some(), ..Default::default() }
+    }
+
     pub fn add(&mut self, r: &GraspRecord) {
         self.grasps += 1;
         self.successes += r.success as u64;
