@@ -7,6 +7,7 @@ use std::time::Instant;
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
 use mjgrasp::inputs::acronym::AcronymObject;
 use mjgrasp::object::PreparedObject;
+use mjgrasp::scene::gripper::Gripper;
 use mjgrasp::sim::protocol::{PRESETS, Protocol};
 use mjgrasp::sim::trial::run_trial;
 use rayon::prelude::*;
@@ -28,7 +29,7 @@ fn mug() -> (PathBuf, PathBuf) {
 
 /// (seconds, total steps) for the first `GRASPS` grasps on `threads` threads.
 fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u64) {
-    let world = object.world(protocol).expect("scene compiles");
+    let world = object.world(protocol, &Gripper::Franka).expect("scene compiles");
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let grasps = &object.source.grasps[..GRASPS.min(object.source.grasps.len())];
     let start = Instant::now();

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::acronym::AcronymObject;
 use crate::inputs::manifest::GraspSets;
+use crate::scene::gripper::Gripper;
 use crate::inputs::grasp_file::read_grasp_file_as;
 use crate::metrics::emd::{EmdParams, emd_dataset_baseline, emd_to_dataset};
 use crate::object::{GeometryStats, PreparedObject};
@@ -38,6 +39,8 @@ pub struct EvalOptions {
     /// without one are refused.
     pub grasp_sets: Option<GraspSets>,
     pub protocol: Protocol,
+    /// The hand; a URDF gripper's grip force replaces the protocol's (see [`effective_protocol`]).
+    pub gripper: Gripper,
     pub threads: usize,
     pub seed: u64,
     /// At most this many grasps per object, a seeded random subset in input order.
@@ -178,6 +181,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         mujoco_version: crate::MUJOCO_VERSION.into(),
         seed: options.seed,
         protocol: options.protocol.clone(),
+        gripper: options.gripper.info(),
         decomposition: options.decomposition.clone(),
         shard: options.shard,
         inputs: objects.iter().map(|h5| object_stem(h5)).collect(),
@@ -241,7 +245,7 @@ fn evaluate_object(
     let selected = select(source.grasps.len(), options.sample, options.seed);
     let todo: Vec<usize> = selected.iter().copied().filter(|i| !done.contains(i)).collect();
     let object = PreparedObject::load(source, &options.decomposition, options.cache_dir.as_deref())?;
-    let world = object.world(&options.protocol)?;
+    let world = object.world(&options.protocol, &options.gripper)?;
     let context = RecordContext {
         object: name.clone(),
         class: class.clone(),

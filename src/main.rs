@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, Shard, dataset_objects, evaluate, object_stem};
 use mjgrasp::inputs::manifest::{GraspSets, Subset, read_manifest};
 use mjgrasp::report::paper::{ModelRow, ModelRun, write_tables};
+use mjgrasp::scene::gripper::{Gripper, read_gripper};
 use mjgrasp::report::plots::{PlotData, write_plots};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
 use mjgrasp::inputs::conventions::GraspFormat;
@@ -107,6 +108,9 @@ struct EvalArgs {
     /// OUT/<model>/.
     #[arg(long, value_name = "FILE")]
     manifest: Option<PathBuf>,
+    /// A parallel-jaw gripper spec (JSON naming a URDF) instead of the bundled Franka hand.
+    #[arg(long, value_name = "SPEC")]
+    gripper: Option<PathBuf>,
     /// Only these objects: `subset1` or `mugs` (the thesis's subsets) or a class list (Mug,Bowl).
     #[arg(long)]
     subset: Option<String>,
@@ -200,6 +204,22 @@ struct SceneArgs {
     out: PathBuf,
     #[arg(long)]
     cache: Option<PathBuf>,
+    /// A parallel-jaw gripper spec (JSON naming a URDF) instead of the bundled Franka hand.
+    #[arg(long, value_name = "SPEC")]
+    gripper: Option<PathBuf>,
+}
+
+/// The bundled Franka hand, or the URDF gripper of a spec file.
+fn gripper(spec: Option<&std::path::Path>) -> Result<Gripper> {
+    spec.map_or(Ok(Gripper::Franka), read_gripper)
+}
+
+/// A URDF gripper closes with its own force.
+fn with_grip_force(mut protocol: Protocol, gripper: &Gripper) -> Protocol {
+    if let Some(force) = gripper.info().grip_force {
+        protocol.grip_force = force;
+    }
+    protocol
 }
 
 fn parse_shard(text: &str) -> Result<Shard, String> {
@@ -242,14 +262,17 @@ fn eval(args: EvalArgs) -> Result<()> {
             anyhow::bail!("--subset {subset}: no object of {} belongs to it", args.dataset.display());
         }
     }
+    let hand = gripper(args.gripper.as_deref())?;
+    let chosen = match &args.protocol_file {
+        Some(file) => Protocol::from_file(file)?,
+        None => protocol(&args.protocol)?,
+    };
     let base = EvalOptions {
         dataset_root: args.dataset.clone(),
         objects: objects.clone(),
         grasp_sets: None,
-        protocol: match &args.protocol_file {
-            Some(file) => Protocol::from_file(file)?,
-            None => protocol(&args.protocol)?,
-        },
+        protocol: with_grip_force(chosen, &hand),
+        gripper: hand,
         threads: args.threads.max(1),
         seed: args.seed,
         sample: args.sample,
@@ -325,11 +348,13 @@ fn run(cli: Cli) -> Result<()> {
                 Some(d) => d,
                 None => args.object.parent().and_then(|p| p.parent()).map(PathBuf::from).context("cannot infer --dataset")?,
             };
+            let hand = gripper(args.gripper.as_deref())?;
             let written = mjgrasp::scene::export::export_scene(
                 &args.object,
                 &dataset,
                 args.grasp,
-                &protocol(&args.protocol)?,
+                &with_grip_force(protocol(&args.protocol)?, &hand),
+                &hand,
                 &args.out,
                 args.cache.or_else(default_cache_dir).as_deref(),
             )?;

@@ -10,6 +10,7 @@ use crate::geometry::mass::{ACRONYM_DENSITY, mesh_mass_properties};
 use crate::geometry::pose::Pose;
 use crate::inputs::acronym::{AcronymObject, MassProperties};
 use crate::inputs::mesh::TriMesh;
+use crate::scene::gripper::Gripper;
 use crate::scene::{ObjectModel, scene_xml};
 use crate::sim::protocol::Protocol;
 use crate::sim::world::World;
@@ -63,9 +64,9 @@ impl PreparedObject {
         }
     }
 
-    /// Compiles the scene for `protocol` with the hand at the origin (trials move it).
-    pub fn world(&self, protocol: &Protocol) -> Result<World> {
-        let xml = scene_xml(&self.model(None), protocol, &Pose::identity());
+    /// Compiles the scene for `protocol` and `gripper` with the hand at the origin (trials move it).
+    pub fn world(&self, protocol: &Protocol, gripper: &Gripper) -> Result<World> {
+        let xml = scene_xml(&self.model(None), protocol, gripper, &Pose::identity());
         World::from_xml(&xml).with_context(|| format!("object {}", self.source.name))
     }
 }

@@ -23,7 +23,7 @@ fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
     let hulls = Decomposition { hulls: vec![corners] };
     let mass_properties = MassProperties { mass, com: [0.0; 3], inertia };
     let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass_properties, volume: x * y * z, friction, visual_mesh_file: None };
-    let world = World::from_xml(&scene_xml(&object, protocol, &Pose::identity())).unwrap();
+    let world = World::from_xml(&scene_xml(&object, protocol, &mjgrasp::scene::gripper::Gripper::Franka, &Pose::identity())).unwrap();
     let mut data = world.new_data();
     // From above (approach −z, so the palm cannot carry the box), fingers closing along x
     // across the 4 cm side, the palm bar 4 mm above the box.

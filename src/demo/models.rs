@@ -33,6 +33,7 @@ pub fn write_demo_models(root: &Path, grasps_per_object: usize, seed: u64, proto
         objects: objects.clone(),
         grasp_sets: None,
         protocol: protocol.clone(),
+        gripper: crate::scene::gripper::Gripper::Franka,
         threads,
         seed,
         sample: None,

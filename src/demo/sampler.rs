@@ -9,7 +9,7 @@ use rand::Rng;
 use crate::geometry::pose::Pose;
 use crate::inputs::mesh::TriMesh;
 use crate::scene::open_hand_boxes;
-use crate::sim::trial::OPEN_WIDTH;
+use crate::scene::gripper::FRANKA_STROKE as OPEN_WIDTH;
 
 /// Half-angle of the accepted friction cone (μ ≈ 0.5).
 const CONE: f64 = 0.45;

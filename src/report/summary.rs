@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::batch::Shard;
 use crate::geometry::decomposition::DecompositionParams;
 use crate::metrics::emd::{EmdParams, EmdStats};
+use crate::scene::gripper::GripperInfo;
 use crate::object::GeometryStats;
 use crate::report::agreement::{Agreement, Confusion};
 use crate::report::record::GraspRecord;
@@ -93,6 +94,7 @@ pub struct RunSummary {
     pub mujoco_version: String,
     pub seed: u64,
     pub protocol: Protocol,
+    pub gripper: GripperInfo,
     pub decomposition: DecompositionParams,
     /// The shard this run evaluated; null for a whole (or merged) run.
     pub shard: Option<Shard>,

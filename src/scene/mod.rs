@@ -7,6 +7,7 @@
 //! the object's COM through `xfrc_applied`, which keeps one compiled model valid for every stage.
 
 pub mod export;
+pub mod gripper;
 pub mod names;
 
 use std::fmt::Write;
@@ -15,6 +16,7 @@ use crate::geometry::decomposition::Decomposition;
 use crate::geometry::pose::{Pose, mj_quat};
 use crate::inputs::acronym::MassProperties;
 use crate::sim::physics::FingerDrive;
+use crate::scene::gripper::Gripper;
 use crate::sim::protocol::Protocol;
 
 const HAND_TEMPLATE: &str = include_str!("../../mjcf/franka_hand.xml");
@@ -48,9 +50,9 @@ pub struct ObjectModel<'a> {
     pub visual_mesh_file: Option<&'a str>,
 }
 
-/// Writes the MJCF of one scene for `protocol`. `hand_pose` is where the hand (and its mocap
-/// target) start.
-pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, hand_pose: &Pose) -> String {
+/// Writes the MJCF of one scene for `protocol` with `gripper`. `hand_pose` is where the hand (and
+/// its mocap target) start.
+pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, hand_pose: &Pose) -> String {
     let mut xml = String::new();
     let p = &protocol.physics;
     let pos = hand_pose.translation.vector;
@@ -93,12 +95,12 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, hand_pose: &Pose) ->
     if let Some(file) = object.visual_mesh_file {
         let _ = writeln!(xml, r#"    <mesh name="visual" file="{file}" inertia="shell"/>"#);
     }
+    xml.push_str(gripper.assets());
     let _ = writeln!(xml, "  </asset>\n  <worldbody>");
     let _ = writeln!(xml, r#"    <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>"#);
     let _ = writeln!(xml, r#"    <body name="{}" mocap="true" pos="{pos}" quat="{quat}"/>"#, names::TARGET);
-    let hand = HAND_TEMPLATE
-        .split_once("-->")
-        .map_or(HAND_TEMPLATE, |(_, body)| body)
+    let hand = gripper
+        .body_template()
         .replace("@HAND_POS@", &pos)
         .replace("@HAND_QUAT@", &quat)
         .replace("@FINGER_DAMPING@", &p.finger_damping.to_string());

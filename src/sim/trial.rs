@@ -15,9 +15,6 @@ use crate::sim::physics::FingerDrive;
 use crate::sim::protocol::{AxisFrame, Centre, Pivot, Protocol, Stage, SuccessRule};
 use crate::sim::world::World;
 
-/// Finger opening at the start of every trial, m (ACRONYM's `gripper/configuration`).
-pub const OPEN_WIDTH: f64 = 0.04;
-
 /// Where and why a grasp failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Failure {
@@ -137,7 +134,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             qpos[ids.hand_qpos..ids.hand_qpos + 3].copy_from_slice(&[t.x, t.y, t.z]);
             qpos[ids.hand_qpos + 3..ids.hand_qpos + 7].copy_from_slice(&q);
             for &adr in &ids.finger_qpos {
-                qpos[adr] = OPEN_WIDTH;
+                qpos[adr] = world.open_width;
             }
         }
         data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
@@ -498,9 +495,9 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             FingerDrive::ForceLimitedPosition { speed, overshoot, .. } => match self.close_started {
                 Some(start) => {
                     let elapsed = (self.steps - start) as f64 * self.protocol.physics.control_dt();
-                    (OPEN_WIDTH - speed * elapsed).max(-overshoot)
+                    (self.world.open_width - speed * elapsed).max(-overshoot)
                 }
-                None => OPEN_WIDTH,
+                None => self.world.open_width,
             },
         };
         let ctrl = self.data.ctrl_mut();

@@ -29,6 +29,8 @@ pub struct World {
     pub object_mass: f64,
     /// Radius of the sphere about the object's COM that holds all its collision geoms, m.
     pub object_radius: f64,
+    /// Each finger's opening when open (the upper end of its joint range), m.
+    pub open_width: f64,
 }
 
 impl World {
@@ -37,7 +39,9 @@ impl World {
         let ids = Ids::find(&model)?;
         let object_mass = model.body_mass()[ids.object_body];
         let object_radius = bounding_radius(&model, ids.object_body);
-        Ok(Self { model, ids, object_mass, object_radius })
+        let finger_joint = model.name_to_id(MjtObjBase::mjOBJ_JOINT, names::FINGER_LEFT).ok_or_else(|| anyhow!("scene has no finger joint"))?;
+        let open_width = model.jnt_range()[finger_joint][1];
+        Ok(Self { model, ids, object_mass, object_radius, open_width })
     }
 
     pub fn new_data(&self) -> MjData<&MjModel> {
