@@ -8,7 +8,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 use mjgrasp::inputs::acronym::AcronymObject;
-use mjgrasp::inputs::grasp_file::{read_grasp_file, write_npy};
+use mjgrasp::inputs::conventions::GraspFormat;
+use mjgrasp::inputs::grasp_file::{read_grasp_file, read_grasp_file_as, write_npy};
 use mjgrasp::inputs::mesh::TriMesh;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -111,6 +112,17 @@ fn grasp_file_readers_never_panic() {
     std::fs::write(dir.path().join("valid.json"), &json_bytes).unwrap();
     assert!(read_grasp_file(&dir.path().join("valid.json")).is_ok(), "the JSON seed must be valid");
     fuzz(&json_bytes, dir.path(), "fuzz.json", 4, |p| read_grasp_file(p).is_ok());
+
+    let mut yaml = String::from("format: isaac_grasp\ngrasps:\n");
+    for (i, p) in poses.iter().enumerate() {
+        let (t, q) = (p.translation.vector, p.rotation.into_inner());
+        yaml.push_str(&format!("  g{i}:\n    confidence: 0.5\n    position: [{}, {}, {}]\n    orientation: {{w: {}, xyz: [{}, {}, {}]}}\n", t.x, t.y, t.z, q.w, q.i, q.j, q.k));
+    }
+    std::fs::write(dir.path().join("valid.yaml"), &yaml).unwrap();
+    assert!(read_grasp_file_as(&dir.path().join("valid.yaml"), GraspFormat::Graspgen).is_ok(), "the YAML seed must be valid");
+    fuzz(yaml.as_bytes(), dir.path(), "fuzz.yaml", 8, |p| read_grasp_file_as(p, GraspFormat::Graspgen).is_ok());
+    let csv: String = poses.iter().map(|p| { let (t, q) = (p.translation.vector, p.rotation.into_inner()); format!("{},{},{},{},{},{},{}\n", t.x, t.y, t.z, q.w, q.i, q.j, q.k) }).collect();
+    fuzz(csv.as_bytes(), dir.path(), "fuzz.csv", 9, |p| read_grasp_file_as(p, GraspFormat::PoseQuat).is_ok());
 }
 
 #[test]

@@ -118,3 +118,28 @@ fn wrong_shapes_and_conventions_are_refused_by_name() {
     let err = format!("{:#}", read_grasp_file_as(&bad, GraspFormat::Graspnet).unwrap_err());
     assert!(err.contains("expects [N,17]"), "{err}");
 }
+
+fn isaac_grasp_yaml(poses: &[Pose]) -> String {
+    let mut text = String::from("format: isaac_grasp\nformat_version: 1.0\nobject_file: mug.obj\nobject_scale: 1.0\ngripper_file: franka.yml\ngrasps:\n");
+    for (i, p) in poses.iter().enumerate() {
+        let (t, q) = (p.translation.vector, p.rotation.into_inner());
+        text.push_str(&format!(
+            "  grasp_{i}:\n    confidence: {}\n    position: [{:.17e}, {:.17e}, {:.17e}]\n    orientation:\n      w: {:.17e}\n      xyz: [{:.17e}, {:.17e}, {:.17e}]\n",
+            0.1 * i as f64, t.x, t.y, t.z, q.w, q.i, q.j, q.k
+        ));
+    }
+    text
+}
+
+#[test]
+fn graspgen_isaac_grasp_yaml_keeps_order_and_confidence() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grasps.yaml");
+    std::fs::write(&path, isaac_grasp_yaml(&poses())).unwrap();
+    let set = read_grasp_file_as(&path, GraspFormat::Graspgen).unwrap();
+    assert_same(&set.poses, &poses());
+    assert_eq!(set.scores.unwrap()[3], 0.30000000000000004);
+    std::fs::write(&path, "grasps:\n  g0:\n    position: [0, 0]\n    orientation: {w: 1, xyz: [0, 0, 0]}\n").unwrap();
+    let err = format!("{:#}", read_grasp_file_as(&path, GraspFormat::Graspgen).unwrap_err());
+    assert!(err.contains("grasps.yaml") && err.contains("grasp g0: `position` is not [x, y, z]"), "{err}");
+}

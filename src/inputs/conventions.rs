@@ -5,6 +5,9 @@
 //! - `graspnet`: `[N,17]` GraspNet-1Billion rows `[score, width, height, depth, R (9, row-major),
 //!   t (3), object_id]`. Its gripper frame has +x approach and the fingers on ±y, and t lies
 //!   `depth` behind the fingertips; the flange is 0.1122 m (ACRONYM's fingertip) behind them;
+//! - `graspgen`: GraspGen's `isaac_grasp` YAML (`grasps: {name: {position: [x, y, z],
+//!   orientation: {w, xyz: [x, y, z]}, confidence}}`), in the ACRONYM frame (GraspGen's Franka
+//!   convention); the confidence is kept as the score;
 //! - `pose-quat`: `[N,7]` or `[N,8]` rows `[x, y, z, qw, qx, qy, qz (, score)]` in the ACRONYM frame
 //!   (`.csv` with an optional header line, `.json` list of rows, or `.npy`).
 //! Every pose is validated as [`crate::geometry::pose::pose_from_matrix`] does.
@@ -26,6 +29,8 @@ pub enum GraspFormat {
     Graspldm,
     /// `[N,17]` GraspNet-1Billion rows.
     Graspnet,
+    /// GraspGen's `isaac_grasp` YAML.
+    Graspgen,
     /// `[N,7|8]` rows of position, quaternion (w first) and an optional score.
     PoseQuat,
 }
@@ -39,7 +44,7 @@ pub fn convert_rows(format: GraspFormat, values: &[f64], shape: &[usize]) -> Res
         (GraspFormat::Graspldm, [_, 6]) => 6,
         (GraspFormat::Graspnet, [_, 17]) => 17,
         (GraspFormat::PoseQuat, [_, w @ (7 | 8)]) => *w,
-        (GraspFormat::Acronym, _) => bail!("internal: acronym matrices are not rows"),
+        (GraspFormat::Acronym | GraspFormat::Graspgen, _) => bail!("internal: {} is not a row layout", format.name()),
         _ => bail!("format {} expects {}, found shape {shape:?}", format.name(), format.expected_shape()),
     };
     let mut poses = Vec::with_capacity(values.len() / width);
@@ -52,7 +57,7 @@ pub fn convert_rows(format: GraspFormat, values: &[f64], shape: &[usize]) -> Res
             GraspFormat::Graspldm => (graspldm(row), None),
             GraspFormat::Graspnet => (graspnet(row), Some(row[0])),
             GraspFormat::PoseQuat => (pose_quat(row).map_err(|e| anyhow::anyhow!("grasp {i}: {e}"))?, row.get(7).copied()),
-            GraspFormat::Acronym => unreachable!(),
+            GraspFormat::Acronym | GraspFormat::Graspgen => unreachable!(),
         };
         poses.push(pose_from_matrix(&matrix).map_err(|e| anyhow::anyhow!("grasp {i}: {e}"))?);
         scores.extend(score);
@@ -66,6 +71,7 @@ impl GraspFormat {
             GraspFormat::Acronym => "acronym",
             GraspFormat::Graspldm => "graspldm",
             GraspFormat::Graspnet => "graspnet",
+            GraspFormat::Graspgen => "graspgen",
             GraspFormat::PoseQuat => "pose-quat",
         }
     }
@@ -75,6 +81,7 @@ impl GraspFormat {
             GraspFormat::Acronym => "[N,4,4]",
             GraspFormat::Graspldm => "[N,6] rows [t, MRP]",
             GraspFormat::Graspnet => "[N,17] GraspNet-1Billion rows",
+            GraspFormat::Graspgen => "an isaac_grasp YAML file",
             GraspFormat::PoseQuat => "[N,7] or [N,8] rows [x,y,z,qw,qx,qy,qz(,score)]",
         }
     }
@@ -116,4 +123,33 @@ fn pose_quat(row: &[f64]) -> Result<Matrix4<f64>> {
     }
     let pose = Pose::from_parts(Translation3::new(row[0], row[1], row[2]), UnitQuaternion::from_quaternion(q));
     Ok(pose.to_homogeneous())
+}
+
+/// GraspGen's `isaac_grasp` YAML as pose-quat rows `[x, y, z, qw, qx, qy, qz, confidence]`.
+pub fn isaac_grasp_rows(text: &str) -> Result<Vec<Vec<f64>>> {
+    use yaml_rust2::{Yaml, YamlLoader};
+    let docs = YamlLoader::load_from_str(text).map_err(|e| anyhow::anyhow!("not YAML: {e}"))?;
+    let Some(Yaml::Hash(grasps)) = docs.first().map(|d| &d["grasps"]) else {
+        bail!("no `grasps` mapping (expected GraspGen's isaac_grasp layout)");
+    };
+    let number = |y: &Yaml| y.as_f64().or_else(|| y.as_i64().map(|i| i as f64));
+    grasps
+        .iter()
+        .map(|(name, g)| {
+            let label = name.as_str().map_or_else(|| format!("{name:?}"), str::to_string);
+            let triple = |y: &Yaml| -> Option<[f64; 3]> {
+                let v = y.as_vec()?;
+                (v.len() == 3).then_some(())?;
+                Some([number(&v[0])?, number(&v[1])?, number(&v[2])?])
+            };
+            let position = triple(&g["position"]).ok_or_else(|| anyhow::anyhow!("grasp {label}: `position` is not [x, y, z]"))?;
+            let xyz = triple(&g["orientation"]["xyz"]).ok_or_else(|| anyhow::anyhow!("grasp {label}: `orientation.xyz` is not [x, y, z]"))?;
+            let w = number(&g["orientation"]["w"]).ok_or_else(|| anyhow::anyhow!("grasp {label}: `orientation.w` missing"))?;
+            let confidence = match &g["confidence"] {
+                Yaml::BadValue => 1.0,
+                c => number(c).ok_or_else(|| anyhow::anyhow!("grasp {label}: `confidence` is not a number"))?,
+            };
+            Ok(vec![position[0], position[1], position[2], w, xyz[0], xyz[1], xyz[2], confidence])
+        })
+        .collect()
 }

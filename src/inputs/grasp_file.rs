@@ -18,7 +18,7 @@ use ndarray_npy::{NpzReader, ReadNpyExt};
 use serde::Deserialize;
 
 use crate::geometry::pose::{Pose, poses_from_rows};
-use crate::inputs::conventions::{GraspFormat, convert_rows};
+use crate::inputs::conventions::{GraspFormat, convert_rows, isaac_grasp_rows};
 
 /// A grasp set with optional per-grasp confidence scores.
 #[derive(Debug, Clone)]
@@ -36,6 +36,15 @@ pub fn read_grasp_file_as(path: &Path, format: GraspFormat) -> Result<GraspSet> 
         bail!("{}: grasp file not found", path.display());
     }
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if format == GraspFormat::Graspgen {
+        let set = std::fs::read_to_string(path).map_err(anyhow::Error::from).and_then(|text| {
+            let rows = isaac_grasp_rows(&text)?;
+            let n = rows.len();
+            let (poses, scores) = convert_rows(GraspFormat::PoseQuat, &rows.concat(), &[n, 8])?;
+            Ok(GraspSet { poses, scores })
+        });
+        return set.with_context(|| format!("{}: invalid graspgen grasp file", path.display()));
+    }
     let rows = match ext.as_deref() {
         Some("npy") => read_npy_array(path),
         Some("npz") => read_npz_array(path).map(|(a, _, _)| a),
