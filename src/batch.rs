@@ -233,7 +233,11 @@ fn evaluate_object(
     let mut scores = None;
     let mut dataset_good = Vec::new();
     if let Some(sets) = &options.grasp_sets {
-        let set = read_grasp_file_as(&sets.files[&object_stem(h5)], sets.format)?;
+        let file = &sets.files[&object_stem(h5)];
+        let mut set = read_grasp_file_as(file, sets.format)?;
+        if let Some(convention) = &sets.convention {
+            convention.apply(&mut set.poses).with_context(|| format!("{}: convention {}", file.display(), convention.name))?;
+        }
         if let Some(labels) = &source.labels {
             dataset_good = source.grasps.iter().zip(labels).filter(|(_, good)| **good).map(|(g, _)| *g).collect();
         }

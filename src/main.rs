@@ -12,7 +12,7 @@ use mjgrasp::report::paper::{ModelRow, ModelRun, write_tables};
 use mjgrasp::scene::gripper::{Gripper, read_gripper};
 use mjgrasp::report::plots::{PlotData, write_plots};
 use mjgrasp::geometry::decomposition::{DecompositionParams, default_cache_dir};
-use mjgrasp::inputs::conventions::GraspFormat;
+use mjgrasp::inputs::conventions::{FrameConvention, GraspFormat};
 use mjgrasp::metrics::emd::EmdParams;
 use mjgrasp::sim::protocol::{PRESETS, Protocol};
 
@@ -117,6 +117,9 @@ struct EvalArgs {
     /// Layout of the --grasps file (a generator's convention).
     #[arg(long, value_enum, default_value = "acronym")]
     format: GraspFormat,
+    /// The generator's gripper frame, when not ACRONYM's: a JSON frame-convention file.
+    #[arg(long, value_name = "FILE")]
+    convention: Option<PathBuf>,
     /// Evaluate at most N grasps per object (a seeded random subset).
     #[arg(long, value_name = "N")]
     sample: Option<usize>,
@@ -289,7 +292,8 @@ fn eval(args: EvalArgs) -> Result<()> {
         (Some(file), _) => {
             let [object] = objects.as_slice() else { anyhow::bail!("--grasps evaluates one object: name exactly one OBJECT.h5") };
             let files = [(object_stem(object), file.clone())].into();
-            vec![EvalOptions { grasp_sets: Some(GraspSets { format: args.format, files }), ..base }]
+            let convention = args.convention.as_deref().map(FrameConvention::read).transpose()?;
+            vec![EvalOptions { grasp_sets: Some(GraspSets { format: args.format, convention, files }), ..base }]
         }
         (None, Some(manifest)) => read_manifest(manifest)?
             .into_iter()

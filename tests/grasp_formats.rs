@@ -143,3 +143,26 @@ fn graspgen_isaac_grasp_yaml_keeps_order_and_confidence() {
     let err = format!("{:#}", read_grasp_file_as(&path, GraspFormat::Graspgen).unwrap_err());
     assert!(err.contains("grasps.yaml") && err.contains("grasp g0: `position` is not [x, y, z]"), "{err}");
 }
+
+/// A generator whose gripper frame has +x approach and its origin 3 cm behind ACRONYM's flange:
+/// a convention file maps its poses onto the ACRONYM ones; a non-rotation is refused.
+#[test]
+fn a_frame_convention_file_maps_another_gripper_frame() {
+    use mjgrasp::inputs::conventions::FrameConvention;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("robotiq-like.json");
+    // Columns: ACRONYM x (closing) = generator y, ACRONYM y = generator z, ACRONYM z (approach) = generator x.
+    std::fs::write(&path, r#"{"name": "x-approach", "rotation": [[0,0,1],[1,0,0],[0,1,0]], "translation": [0.03, 0, 0]}"#).unwrap();
+    let convention = FrameConvention::read(&path).unwrap();
+    let offset = {
+        let m = nalgebra::Matrix4::new(0.0, 0.0, 1.0, 0.03, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        mjgrasp::geometry::pose::pose_from_matrix(&m).unwrap()
+    };
+    let mut generator: Vec<Pose> = poses().iter().map(|p| p * offset.inverse()).collect();
+    convention.apply(&mut generator).unwrap();
+    assert_same(&generator, &poses());
+
+    std::fs::write(&path, r#"{"name": "sheared", "rotation": [[1,0.3,0],[0,1,0],[0,0,1]], "translation": [0, 0, 0]}"#).unwrap();
+    let err = format!("{:#}", FrameConvention::read(&path).unwrap_err());
+    assert!(err.contains("robotiq-like.json") && err.contains("not orthonormal"), "{err}");
+}

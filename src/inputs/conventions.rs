@@ -153,3 +153,46 @@ pub fn isaac_grasp_rows(text: &str) -> Result<Vec<Vec<f64>>> {
         })
         .collect()
 }
+
+/// A generator's own gripper frame, as a file (for grippers no preset names): where the ACRONYM
+/// hand frame lies in it. Each pose T read is turned into T · C, C = (rotation, translation).
+///
+/// ```json
+/// {"name": "robotiq-like", "rotation": [[0,1,0],[0,0,1],[1,0,0]], "translation": [0, 0, -0.03]}
+/// ```
+/// `rotation` rows are row-major; its columns are the ACRONYM axes in the generator's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameConvention {
+    pub name: String,
+    pub rotation: [[f64; 3]; 3],
+    pub translation: [f64; 3],
+}
+
+impl FrameConvention {
+    pub fn read(path: &std::path::Path) -> Result<FrameConvention> {
+        use anyhow::Context;
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read convention", path.display()))?;
+        let convention: FrameConvention =
+            serde_json::from_str(&text).with_context(|| format!("{}: not a frame convention ({{name, rotation 3×3, translation}})", path.display()))?;
+        convention.offset().with_context(|| format!("{}: convention {}", path.display(), convention.name))?;
+        Ok(convention)
+    }
+
+    /// C as a pose; its rotation must be a proper rotation.
+    fn offset(&self) -> Result<Pose> {
+        let mut m = Matrix4::identity();
+        for r in 0..3 {
+            for c in 0..3 {
+                m[(r, c)] = self.rotation[r][c];
+            }
+            m[(r, 3)] = self.translation[r];
+        }
+        pose_from_matrix(&m)
+    }
+
+    pub fn apply(&self, poses: &mut [Pose]) -> Result<()> {
+        let offset = self.offset()?;
+        poses.iter_mut().for_each(|p| *p *= offset);
+        Ok(())
+    }
+}

@@ -12,12 +12,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 
-use crate::inputs::conventions::GraspFormat;
+use crate::inputs::conventions::{FrameConvention, GraspFormat};
 
 /// One model's grasp files, by object stem.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspSets {
     pub format: GraspFormat,
+    /// The generator's own gripper frame, when it is not ACRONYM's.
+    pub convention: Option<FrameConvention>,
     pub files: BTreeMap<String, PathBuf>,
 }
 
@@ -30,6 +32,9 @@ struct ManifestFile {
 struct ModelEntry {
     #[serde(default = "acronym")]
     format: GraspFormat,
+    /// A frame-convention file (see [`FrameConvention`]).
+    #[serde(default)]
+    convention: Option<PathBuf>,
     grasps: BTreeMap<String, PathBuf>,
 }
 
@@ -55,7 +60,8 @@ pub fn read_manifest(path: &Path) -> Result<BTreeMap<String, GraspSets>> {
             }
             files.insert(object, file);
         }
-        models.insert(name, GraspSets { format: entry.format, files });
+        let convention = entry.convention.map(|c| FrameConvention::read(&base.join(c))).transpose()?;
+        models.insert(name, GraspSets { format: entry.format, convention, files });
     }
     Ok(models)
 }
