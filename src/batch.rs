@@ -57,6 +57,28 @@ pub struct EvalOptions {
     pub quiet: bool,
 }
 
+impl EvalOptions {
+    /// One run per model of a manifest, each into `out_dir/<model>` over the objects it has
+    /// grasps for. With `strict`, a model naming an object outside `objects` is an error.
+    pub fn for_models(&self, models: std::collections::BTreeMap<String, GraspSets>, strict: bool) -> Result<Vec<EvalOptions>> {
+        let known: HashSet<String> = self.objects.iter().map(|h5| object_stem(h5)).collect();
+        models
+            .into_iter()
+            .map(|(model, sets)| {
+                if let Some(missing) = sets.files.keys().find(|o| strict && !known.contains(*o)) {
+                    bail!("model {model}: object {missing} is not among the objects to evaluate");
+                }
+                Ok(EvalOptions {
+                    objects: self.objects.iter().filter(|h5| sets.files.contains_key(&object_stem(h5))).cloned().collect(),
+                    out_dir: self.out_dir.join(&model),
+                    grasp_sets: Some(sets),
+                    ..self.clone()
+                })
+            })
+            .collect()
+    }
+}
+
 /// Far above any preset's length (`thesis` runs 3500 steps, `full` about 7000).
 pub const DEFAULT_STEP_BUDGET: u64 = 100_000;
 

@@ -32,6 +32,17 @@ impl ModelRun {
         }
     }
 
+    /// Every subfolder of `dir` that holds a finished run, sorted, named after the folder.
+    pub fn discover(dir: &Path) -> Result<Vec<ModelRun>> {
+        let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+            .with_context(|| format!("{}: cannot list", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join(SUMMARY_FILE).is_file())
+            .collect();
+        found.sort();
+        Ok(found.iter().map(|p| ModelRun::parse(&p.to_string_lossy())).collect())
+    }
+
     pub fn summary(&self) -> Result<RunSummary> {
         let path = self.dir.join(SUMMARY_FILE);
         let text = std::fs::read_to_string(&path).with_context(|| format!("model {}: cannot read {}", self.name, path.display()))?;
