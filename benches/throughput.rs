@@ -27,20 +27,27 @@ fn mug() -> (PathBuf, PathBuf) {
     (demo.join("grasps/Mug_demo_mug_1.0.h5"), demo)
 }
 
-/// (seconds, total steps) for the first `GRASPS` grasps on `threads` threads.
-fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u64) {
+/// (seconds, total steps, seconds spent in grasp analytics) for the first `GRASPS` grasps on
+/// `threads` threads.
+fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u64, f64) {
     let world = object.world(protocol, &Gripper::Franka).expect("scene compiles");
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let grasps = &object.source.grasps[..GRASPS.min(object.source.grasps.len())];
     let start = Instant::now();
-    let steps: u64 = pool.install(|| {
+    let (steps, analytics) = pool.install(|| {
         grasps
             .par_iter()
             .enumerate()
-            .map_init(|| world.new_data(), |data, (i, g)| run_trial(&world, data, protocol, g, i as u64, u64::MAX).steps)
-            .sum()
+            .map_init(
+                || world.new_data(),
+                |data, (i, g)| {
+                    let outcome = run_trial(&world, data, protocol, g, i as u64, u64::MAX);
+                    (outcome.steps, outcome.analytics_seconds)
+                },
+            )
+            .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
     });
-    (start.elapsed().as_secs_f64(), steps)
+    (start.elapsed().as_secs_f64(), steps, analytics)
 }
 
 fn main() {
@@ -49,10 +56,12 @@ fn main() {
     let object = PreparedObject::load(source, &DecompositionParams::default(), default_cache_dir().as_deref()).expect("mug");
     println!("object {} ({} hulls), {} grasps per measurement", object.source.name, object.hulls.hulls.len(), GRASPS);
     println!("{:<9} {:>12} {:>12} {:>8} {:>11} {:>11}", "protocol", "grasps/s 1t", "grasps/s 2t", "speed-up", "steps/grasp", "µs/mj_step");
+    let mut analytics_share = Vec::new();
     for name in PRESETS {
         let protocol = Protocol::preset(name).unwrap();
-        let (t1, steps) = run(&object, &protocol, 1);
-        let (t2, _) = run(&object, &protocol, 2);
+        let (t1, steps, analytics) = run(&object, &protocol, 1);
+        let (t2, _, _) = run(&object, &protocol, 2);
+        analytics_share.push((name, t1, analytics));
         let n = GRASPS as f64;
         println!(
             "{:<9} {:>12.1} {:>12.1} {:>8.2} {:>11.0} {:>11.1}",
@@ -64,23 +73,11 @@ fn main() {
             1e6 * t1 / steps as f64
         );
     }
-    // The analytics' share: the same trials with and without them, one thread.
-    println!("\n{:<9} {:>14} {:>14} {:>16}", "protocol", "ms/grasp sim", "ms/grasp +qual", "analytics share");
-    for name in PRESETS {
-        let protocol = Protocol::preset(name).unwrap();
-        if protocol.quality.is_none() {
-            continue;
-        }
-        let without = Protocol { quality: None, ..protocol.clone() };
-        let (t_without, _) = run(&object, &without, 1);
-        let (t_with, _) = run(&object, &protocol, 1);
+    // The analytics' share of each grasp's time on one thread, timed inside the trials.
+    println!("\n{:<9} {:>16} {:>18} {:>16}", "protocol", "ms/grasp sim", "ms/grasp analytics", "analytics share");
+    for (name, total, analytics) in analytics_share.into_iter().filter(|(_, _, a)| *a > 0.0) {
         let n = GRASPS as f64;
-        println!(
-            "{:<9} {:>14.2} {:>14.2} {:>15.1}%",
-            name,
-            1e3 * t_without / n,
-            1e3 * t_with / n,
-            100.0 * (t_with - t_without) / t_without
-        );
+        let sim = total - analytics;
+        println!("{:<9} {:>16.2} {:>18.2} {:>15.1}%", name, 1e3 * sim / n, 1e3 * analytics / n, 100.0 * analytics / sim);
     }
 }

@@ -1,7 +1,7 @@
 //! mjgrasp's grasp analytics against an independent numpy/scipy implementation
 //! (scripts/grasp_quality_reference.py) on 200 random contact sets.
 
-use mjgrasp::metrics::closure::{epsilon, hull_facets, origin_strictly_inside, resists};
+use mjgrasp::metrics::closure::{epsilon, hull_facets, origin_strictly_inside, resisted_count, resists};
 use mjgrasp::metrics::contact::Contact;
 use mjgrasp::metrics::grasp_matrix::{MatrixForm, grasp_matrix, singular_values};
 use nalgebra::{Vector3, Vector6};
@@ -47,10 +47,14 @@ fn analytics_agree_with_scipy_on_200_random_contact_sets() {
             let reference = expected["epsilon"].as_f64().unwrap();
             worst_epsilon = worst_epsilon.max((eps - reference).abs() / reference);
         }
-        for (j, (w, r)) in case["wrenches"].as_array().unwrap().iter().zip(expected["resisted"].as_array().unwrap()).enumerate() {
-            let w = Vector6::from_iterator(w.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()));
-            assert_eq!(resists(&g, &w).unwrap(), r.as_bool().unwrap(), "case {k}, wrench {j}");
+        let wrenches: Vec<Vector6<f64>> =
+            case["wrenches"].as_array().unwrap().iter().map(|w| Vector6::from_iterator(w.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))).collect();
+        let reference: Vec<bool> = expected["resisted"].as_array().unwrap().iter().map(|r| r.as_bool().unwrap()).collect();
+        for (j, (w, r)) in wrenches.iter().zip(&reference).enumerate() {
+            assert_eq!(resists(&g, w).unwrap(), *r, "case {k}, wrench {j}");
         }
+        // The shortcuts (interior ⇒ all; outside the span ⇒ none) count the same.
+        assert_eq!(resisted_count(&g, &wrenches, inside).unwrap(), reference.iter().filter(|r| **r).count(), "case {k}");
     }
     println!("{inside_count} of 200 sets in closure; largest σ difference {worst_sigma:.2e}, largest relative ε difference {worst_epsilon:.2e}");
     assert!(inside_count > 20 && inside_count < 180, "the fixture should mix both outcomes");

@@ -59,6 +59,30 @@ pub fn resists(w: &DMatrix<f64>, wrench: &Vector6<f64>) -> Result<bool, String> 
     Ok(solve(triplets.matrix(6 + n, n), &vec![0.0; n], &b, &cones)?.is_some())
 }
 
+/// How many of `wrenches` non-negative contact forces balance, solving LPs only where needed:
+/// with the origin strictly inside the hull the columns positively span R⁶ and every wrench is
+/// balanced; a wrench outside the columns' span is balanced by no forces at all.
+pub fn resisted_count(w: &DMatrix<f64>, wrenches: &[Vector6<f64>], strictly_inside: bool) -> Result<usize, String> {
+    if strictly_inside {
+        return Ok(wrenches.len());
+    }
+    let svd = (w.ncols() > 0).then(|| w.clone().svd(true, false));
+    let mut count = 0;
+    for wrench in wrenches {
+        let in_span = svd.as_ref().is_some_and(|svd| {
+            let u = svd.u.as_ref().expect("computed");
+            let tolerance = 1e-9 * svd.singular_values.max().max(f64::MIN_POSITIVE);
+            let basis: Vec<_> = (0..svd.singular_values.len()).filter(|&k| svd.singular_values[k] > tolerance).map(|k| u.column(k)).collect();
+            let projected: Vector6<f64> = basis.iter().map(|c| c * c.dot(wrench)).fold(Vector6::zeros(), |a, b| a + b);
+            (wrench - projected).norm() <= 1e-9 * wrench.norm().max(1.0)
+        });
+        if in_span && resists(w, wrench)? {
+            count += 1;
+        }
+    }
+    Ok(count)
+}
+
 /// The facets of the hull of W's columns.
 pub fn hull_facets(w: &DMatrix<f64>) -> Result<Vec<Facet>, String> {
     let points: Vec<Vector6<f64>> = w.column_iter().map(|c| Vector6::from_iterator(c.iter().copied())).collect();

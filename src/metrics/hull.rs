@@ -2,9 +2,7 @@
 //! beneath–beyond construction over simplicial facets. qhull would do this, but its Rust
 //! binding generates bindings with libclang at build time, which this toolchain lacks.
 
-use std::collections::HashMap;
-
-use nalgebra::{Matrix5, Vector6};
+use nalgebra::Vector6;
 
 /// A hull facet as the half-space normal·x + offset ≤ 0 (normal unit, pointing out).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,14 +14,24 @@ pub struct Facet {
 struct Simplex {
     vertices: [usize; 6],
     facet: Facet,
+    /// Points above this facet that no other facet has claimed (Quickhull's outside set).
+    outside: Vec<usize>,
+}
+
+impl Simplex {
+    fn height(&self, point: &Vector6<f64>) -> f64 {
+        self.facet.normal.dot(point) + self.facet.offset
+    }
 }
 
 /// More facets than this means the input is pathological (the hull of 100 wrench points in
 /// general position has a few thousand); stop rather than exhaust memory.
 const MAX_FACETS: usize = 200_000;
 
-/// The hull's facets. Points closer than a relative tolerance to a facet's plane count as on
-/// it, so near-coplanar input (friction-cone edges) neither fails nor creates slivers.
+/// The hull's facets, by Quickhull: each facet keeps the points above it, and the farthest of
+/// them is added next, so points found inside are never looked at again. Points closer than a
+/// relative tolerance to a facet's plane count as on it, so near-coplanar input (friction-cone
+/// edges) neither fails nor creates slivers.
 pub fn convex_hull(points: &[Vector6<f64>]) -> Result<Vec<Facet>, String> {
     let scale = points.iter().map(|p| p.amax()).fold(0.0, f64::max);
     let tolerance = 1e-9 * scale.max(f64::MIN_POSITIVE);
@@ -42,24 +50,25 @@ pub fn convex_hull(points: &[Vector6<f64>]) -> Result<Vec<Facet>, String> {
             oriented(vertices, points, &interior)
         })
         .collect();
-    // Farthest points first: most later points then fall inside, and fewer facets are made
-    // only to be replaced.
-    let mut order: Vec<usize> = (0..points.len()).filter(|p| !start.contains(p)).collect();
-    order.sort_by(|&a, &b| (points[b] - interior).norm().total_cmp(&(points[a] - interior).norm()));
-    for p in order {
-        let point = &points[p];
-        let visible: Vec<bool> = simplices.iter().map(|s| s.facet.normal.dot(point) + s.facet.offset > tolerance).collect();
-        if !visible.contains(&true) {
-            continue;
-        }
+    let others: Vec<usize> = (0..points.len()).filter(|p| !start.contains(p)).collect();
+    assign(&others, &mut simplices, points, tolerance);
+    while let Some(claimed) = simplices.iter().position(|s| !s.outside.is_empty()) {
+        let facet = &simplices[claimed];
+        let apex = *facet.outside.iter().max_by(|&&a, &&b| facet.height(&points[a]).total_cmp(&facet.height(&points[b]))).expect("non-empty");
+        let visible: Vec<bool> = simplices.iter().map(|s| s.height(&points[apex]) > tolerance).collect();
         let horizon = horizon_ridges(&simplices, &visible);
-        let mut kept: Vec<Simplex> = simplices.into_iter().zip(&visible).filter(|(_, v)| !**v).map(|(s, _)| s).collect();
-        for ridge in horizon {
-            let mut vertices = [p; 6];
-            vertices[..5].copy_from_slice(&ridge);
-            kept.push(oriented(vertices, points, &interior));
+        // Remove the visible facets in place (from the back, so indices stay valid).
+        let mut orphans = Vec::new();
+        for i in (0..simplices.len()).rev().filter(|&i| visible[i]) {
+            orphans.extend(simplices.swap_remove(i).outside.into_iter().filter(|&q| q != apex));
         }
-        simplices = kept;
+        let first_new = simplices.len();
+        for ridge in horizon {
+            let mut vertices = [apex; 6];
+            vertices[..5].copy_from_slice(&ridge);
+            simplices.push(oriented(vertices, points, &interior));
+        }
+        assign(&orphans, &mut simplices[first_new..], points, tolerance);
         if simplices.len() > MAX_FACETS {
             return Err(format!("hull of {} points exceeds {MAX_FACETS} facets", points.len()));
         }
@@ -67,16 +76,34 @@ pub fn convex_hull(points: &[Vector6<f64>]) -> Result<Vec<Facet>, String> {
     Ok(simplices.into_iter().map(|s| s.facet).collect())
 }
 
-/// Ridges (five vertices) of the visible facets that border a facet which is not visible.
-fn horizon_ridges(simplices: &[Simplex], visible: &[bool]) -> Vec<[usize; 5]> {
-    let mut count: HashMap<[usize; 5], u32> = HashMap::new();
-    for s in simplices.iter().zip(visible).filter(|(_, v)| **v).map(|(s, _)| s) {
-        for skip in 0..6 {
-            *count.entry(ridge(&s.vertices, skip)).or_insert(0) += 1;
+/// Gives each point to the first facet it lies above; points above none are inside.
+fn assign(candidates: &[usize], simplices: &mut [Simplex], points: &[Vector6<f64>], tolerance: f64) {
+    for &q in candidates {
+        if let Some(s) = simplices.iter_mut().find(|s| s.height(&points[q]) > tolerance) {
+            s.outside.push(q);
         }
     }
-    let mut horizon: Vec<[usize; 5]> = count.into_iter().filter(|(_, n)| *n == 1).map(|(r, _)| r).collect();
-    horizon.sort_unstable(); // deterministic facet order
+}
+
+/// Ridges (five vertices) of the visible facets that border a facet which is not visible: those
+/// that only one visible facet has (sorted, so facets are made in a fixed order).
+fn horizon_ridges(simplices: &[Simplex], visible: &[bool]) -> Vec<[usize; 5]> {
+    let mut ridges: Vec<[usize; 5]> = simplices
+        .iter()
+        .zip(visible)
+        .filter(|(_, v)| **v)
+        .flat_map(|(s, _)| (0..6).map(move |skip| ridge(&s.vertices, skip)))
+        .collect();
+    ridges.sort_unstable();
+    let mut horizon = Vec::new();
+    let mut i = 0;
+    while i < ridges.len() {
+        let run = ridges[i..].iter().take_while(|r| **r == ridges[i]).count();
+        if run == 1 {
+            horizon.push(ridges[i]);
+        }
+        i += run;
+    }
     horizon
 }
 
@@ -96,18 +123,56 @@ fn ridge(vertices: &[usize; 6], skip: usize) -> [usize; 5] {
 /// The facet through six points, its normal turned away from `interior`.
 fn oriented(vertices: [usize; 6], points: &[Vector6<f64>], interior: &Vector6<f64>) -> Simplex {
     let origin = points[vertices[0]];
-    let edges: Vec<Vector6<f64>> = vertices[1..].iter().map(|&v| points[v] - origin).collect();
-    // Generalised cross product: the normal's j-th entry is a signed 5×5 minor of the edges.
-    let normal = Vector6::from_fn(|j, _| {
-        let minor = Matrix5::from_fn(|r, c| edges[r][if c < j { c } else { c + 1 }]);
-        if j % 2 == 0 { minor.determinant() } else { -minor.determinant() }
-    })
-    .normalize();
+    let mut edges = [[0.0; 6]; 5];
+    for (row, &v) in edges.iter_mut().zip(&vertices[1..]) {
+        let d = points[v] - origin;
+        row.copy_from_slice(d.as_slice());
+    }
+    let normal = null_vector(edges).normalize();
     let mut facet = Facet { normal, offset: -normal.dot(&origin) };
     if facet.normal.dot(interior) + facet.offset > 0.0 {
         facet = Facet { normal: -facet.normal, offset: -facet.offset };
     }
-    Simplex { vertices, facet }
+    Simplex { vertices, facet, outside: Vec::new() }
+}
+
+/// A vector orthogonal to the five rows: Gaussian elimination with full pivoting leaves one
+/// column free; set it to 1 and substitute back.
+fn null_vector(mut a: [[f64; 6]; 5]) -> Vector6<f64> {
+    let mut columns = [0, 1, 2, 3, 4, 5];
+    for k in 0..5 {
+        let (mut best, mut row, mut col) = (-1.0, k, k);
+        for (r, line) in a.iter().enumerate().skip(k) {
+            for (c, &column) in columns.iter().enumerate().skip(k) {
+                if line[column].abs() > best {
+                    (best, row, col) = (line[column].abs(), r, c);
+                }
+            }
+        }
+        a.swap(k, row);
+        columns.swap(k, col);
+        let pivot = a[k][columns[k]];
+        if pivot == 0.0 {
+            continue;
+        }
+        for r in k + 1..5 {
+            let factor = a[r][columns[k]] / pivot;
+            for &c in &columns[k..] {
+                a[r][c] -= factor * a[k][c];
+            }
+        }
+    }
+    let mut x = [0.0; 6];
+    x[columns[5]] = 1.0;
+    for k in (0..5).rev() {
+        let pivot = a[k][columns[k]];
+        if pivot == 0.0 {
+            continue;
+        }
+        let sum: f64 = columns[k + 1..].iter().map(|&c| a[k][c] * x[c]).sum();
+        x[columns[k]] = -sum / pivot;
+    }
+    Vector6::from(x)
 }
 
 /// Seven affinely independent points, each the farthest from the span of those before.

@@ -5,7 +5,7 @@ use nalgebra::Vector6;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::metrics::closure::{epsilon, hull_facets, inside, origin_strictly_inside, resists};
+use crate::metrics::closure::{epsilon, hull_facets, inside, origin_strictly_inside, resisted_count};
 use crate::metrics::contact::{Contact, merge_nearby};
 use crate::metrics::grasp_matrix::{MatrixForm, grasp_matrix, rank, singular_values};
 
@@ -118,15 +118,10 @@ pub fn assess(raw_contacts: &[Contact], params: &QualityParams, object_radius: f
     } else {
         (0.0, false)
     };
-    let resisted = wrenches
-        .iter()
-        .filter(|w| {
-            resists(&g, w).unwrap_or_else(|e| {
-                note(e);
-                false
-            })
-        })
-        .count();
+    let resisted = resisted_count(&g, &wrenches, strictly_inside).unwrap_or_else(|e| {
+        note(e);
+        0
+    });
 
     let all_resisted = resisted == wrenches.len();
     let sigma_min = sigma[5];

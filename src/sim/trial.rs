@@ -58,6 +58,9 @@ pub struct TrialOutcome {
     pub robust_failure: Option<Failure>,
     /// Grasp analytics where success was judged, when the protocol asks and the trial got there.
     pub quality: Option<GraspQuality>,
+    /// Wall time the analytics took (for benchmarks; never in records).
+    #[serde(skip)]
+    pub analytics_seconds: f64,
 }
 
 /// Runs `protocol` for one grasp pose on a worker's own `data`. `seed` drives everything
@@ -81,6 +84,7 @@ pub fn run_trial(world: &World, data: &mut MjData<&MjModel>, protocol: &Protocol
         robust: robust_result.as_ref().map(Result::is_ok),
         robust_failure: robust_result.and_then(Result::err),
         quality: sim.quality.take(),
+        analytics_seconds: sim.analytics_seconds,
     }
 }
 
@@ -107,6 +111,7 @@ struct Sim<'w, 'd, 'm> {
     rng: ChaCha8Rng,
     quality_rng: ChaCha8Rng,
     quality: Option<GraspQuality>,
+    analytics_seconds: f64,
     step_budget: u64,
 }
 
@@ -161,6 +166,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             rng,
             quality_rng,
             quality: None,
+            analytics_seconds: 0.0,
             step_budget: u64::MAX,
         }
     }
@@ -184,8 +190,10 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         }
         self.measure_final();
         if let Some(params) = &self.protocol.quality {
+            let started = std::time::Instant::now();
             let contacts = self.contacts(params.contacts);
             self.quality = Some(assess(&contacts, params, self.world.object_radius, &mut self.quality_rng));
+            self.analytics_seconds = started.elapsed().as_secs_f64();
         }
         self.check_rule(None)
     }
