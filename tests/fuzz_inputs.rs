@@ -84,6 +84,11 @@ fn acronym_h5_reader_never_panics() {
     let original = std::fs::read(root.join("grasps/Mug_demo_mug_1.0.h5")).unwrap();
     let (_, rejected) = fuzz(&original, &root.join("grasps"), "Mug_fuzz_1.0.h5", 1, |p| AcronymObject::read(p, &root).is_ok());
     assert!(rejected > 0, "no mutant was rejected: the mutations do not reach the reader");
+    // A real ACRONYM file too (gzip-chunked datasets, variable-length strings), when present.
+    if let Some(acronym) = common::acronym_root() {
+        let real = std::fs::read(acronym.join("grasps").join(format!("{}.h5", common::MUG))).unwrap();
+        fuzz(&real, &root.join("grasps"), "Mug_real_fuzz_1.0.h5", 10, |p| AcronymObject::read(p, &acronym).is_ok());
+    }
 }
 
 #[test]
@@ -174,4 +179,22 @@ fn accepted_broken_meshes_do_not_panic_the_geometry() {
     }
     eprintln!("{decomposed} accepted broken meshes decomposed without a panic");
     assert!(decomposed > 0);
+}
+
+/// The one crash fuzzing found: mutant 18 730 (seed 10) of the real mug declares a dataset so
+/// large that hdf5-pure's allocation aborted the process. It is now refused by name.
+#[test]
+fn the_corrupt_size_field_found_by_fuzzing_is_an_error() {
+    let Some(acronym) = common::acronym_root() else {
+        eprintln!("skipped: no ACRONYM dev set (set MJGRASP_ACRONYM)");
+        return;
+    };
+    let real = std::fs::read(acronym.join("grasps").join(format!("{}.h5", common::MUG))).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    let mutant = (0..=18_730).map(|_| mutate(&real, &mut rng)).last().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("Mug_corrupt_1.0.h5");
+    std::fs::write(&path, mutant).unwrap();
+    let err = format!("{:#}", AcronymObject::read(&path, &acronym).unwrap_err());
+    assert!(err.contains("Mug_corrupt_1.0.h5") && err.contains("corrupt file"), "{err}");
 }

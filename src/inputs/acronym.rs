@@ -152,8 +152,20 @@ fn has(file: &File, key: &str) -> bool {
     file.dataset(key).is_ok()
 }
 
+/// More elements than any ACRONYM dataset could hold (a million grasps is 16 M): a corrupt size
+/// field, refused before the reader allocates for it (found by `tests/fuzz_inputs.rs`: a flipped
+/// byte made hdf5-pure ask for 1.7 EB and the allocator abort the process).
+const MAX_DATASET_ELEMENTS: u64 = 1 << 27;
+
+/// A dataset whose declared size is plausible.
 fn dataset(file: &File, key: &str) -> Result<hdf5_pure::Dataset> {
-    file.dataset(key).map_err(|e| anyhow!("missing or unreadable dataset: {e}"))
+    let ds = file.dataset(key).map_err(|e| anyhow!("missing or unreadable dataset: {e}"))?;
+    let shape = ds.shape().map_err(|e| anyhow!("unreadable shape: {e}"))?;
+    let elements = shape.iter().try_fold(1u64, |n, &d| n.checked_mul(d as u64));
+    match elements {
+        Some(n) if n <= MAX_DATASET_ELEMENTS => Ok(ds),
+        _ => bail!("dataset declares shape {shape:?}, more than {MAX_DATASET_ELEMENTS} elements (corrupt file?)"),
+    }
 }
 
 /// Reads a numeric dataset as f64 with its shape.
