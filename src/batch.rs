@@ -83,6 +83,8 @@ impl EvalOptions {
 pub const DEFAULT_STEP_BUDGET: u64 = 100_000;
 
 pub const RESULTS_FILE: &str = "grasps.jsonl";
+/// The settings a run's results depend on, written when it starts and compared on resume.
+pub const SETTINGS_FILE: &str = "run.json";
 pub const SUMMARY_FILE: &str = "summary.json";
 
 /// Shard `index` of `count`: the objects whose position in the run's object list is
@@ -167,6 +169,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         }
     }
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
+    RunSettings::of(options).check_or_write(&options.out_dir.join(SETTINGS_FILE))?;
     let results_path = options.out_dir.join(RESULTS_FILE);
     let mut finished = Finished::read(&results_path, options)?;
     let mut writer = RecordWriter::resume(&results_path, finished.complete_bytes)?;
@@ -213,6 +216,61 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     };
     summary.write(&options.out_dir.join(SUMMARY_FILE))?;
     Ok(summary)
+}
+
+/// Everything but the object list and the thread count that the records depend on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct RunSettings {
+    protocol: Protocol,
+    gripper: crate::scene::gripper::GripperInfo,
+    seed: u64,
+    sample: Option<usize>,
+    step_budget: u64,
+    decomposition: DecompositionParams,
+    emd: EmdParams,
+    shard: Option<Shard>,
+    grasp_format: Option<String>,
+    grasp_convention: Option<crate::inputs::conventions::FrameConvention>,
+    grasp_files: Option<std::collections::BTreeMap<String, PathBuf>>,
+}
+
+impl RunSettings {
+    fn of(o: &EvalOptions) -> Self {
+        RunSettings {
+            protocol: o.protocol.clone(),
+            gripper: o.gripper.info(),
+            seed: o.seed,
+            sample: o.sample,
+            step_budget: o.step_budget,
+            decomposition: o.decomposition.clone(),
+            emd: o.emd,
+            shard: o.shard,
+            grasp_format: o.grasp_sets.as_ref().map(|g| g.format.name().to_string()),
+            grasp_convention: o.grasp_sets.as_ref().and_then(|g| g.convention.clone()),
+            grasp_files: o.grasp_sets.as_ref().map(|g| g.files.clone()),
+        }
+    }
+
+    /// Writes the settings of a new run; for a resumed one, refuses other settings.
+    fn check_or_write(&self, path: &Path) -> Result<()> {
+        let json = serde_json::to_value(self)?;
+        match std::fs::read(path) {
+            Ok(bytes) => {
+                let earlier: serde_json::Value = serde_json::from_slice(&bytes).with_context(|| format!("{}: unreadable run settings", path.display()))?;
+                let differing: Vec<&String> = json.as_object().expect("a struct").iter().filter(|(k, v)| earlier.get(*k) != Some(v)).map(|(k, _)| k).collect();
+                if !differing.is_empty() {
+                    bail!(
+                        "{}: this folder holds a run with other settings ({}); resume with the same command or choose a new --out",
+                        path.display(),
+                        differing.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", ")
+                    );
+                }
+                Ok(())
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(&json)?),
+            Err(e) => Err(anyhow::anyhow!("{}: cannot read: {e}", path.display())),
+        }
+    }
 }
 
 fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {

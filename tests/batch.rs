@@ -63,8 +63,15 @@ fn resuming_with_other_settings_is_refused() {
     let dataset = demo_dataset(dir.path(), 2);
     let out = dir.path().join("out");
     eval(&dataset, &out, "2", &[]);
-    let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "acronym", "--out", out.to_str().unwrap()]);
+    let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "acronym", "--seed", "7", "--out", out.to_str().unwrap()]);
     assert!(!run.status.success());
+    assert!(stderr(&run).contains("run.json: this folder holds a run with other settings (protocol)"), "{}", stderr(&run));
+    // Settings that records do not carry are caught too.
+    let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--seed", "7", "--sample", "1", "--out", out.to_str().unwrap()]);
+    assert!(stderr(&run).contains("other settings (sample)"), "{}", stderr(&run));
+    // Without the settings file (an older run), the records still tell.
+    std::fs::remove_file(out.join("run.json")).unwrap();
+    let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "acronym", "--out", out.to_str().unwrap()]);
     assert!(stderr(&run).contains("holds results of another run"), "{}", stderr(&run));
 }
 
