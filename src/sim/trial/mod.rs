@@ -1,18 +1,18 @@
-//! One grasp trial: place the open hand at the grasp pose, run the protocol's stages, judge.
+//! One grasp trial: place the open hand at the grasp pose, run the protocol's stages
+//! ([`stages`]), judge from what the simulation shows ([`observe`]).
 
-use std::f64::consts::TAU;
+mod observe;
+mod stages;
 
 use mujoco_rs::prelude::*;
-use nalgebra::{Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
-use crate::metrics::contact::Contact;
-use crate::metrics::quality::{ContactSource, GraspQuality, assess};
+use crate::geometry::pose::{Pose, mj_quat};
+use crate::metrics::quality::{GraspQuality, assess};
 use crate::sim::physics::FingerDrive;
-use crate::sim::protocol::{AxisFrame, Centre, Pivot, Protocol, Stage, SuccessRule};
+use crate::sim::protocol::{Protocol, Stage, SuccessRule};
 use crate::sim::world::World;
 
 /// Where and why a grasp failed.
@@ -215,177 +215,6 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         self.check_rule(Some("final")).map_err(|f| first_lost.unwrap_or(f))
     }
 
-    fn run_stage(&mut self, stage: &Stage) -> StageResult {
-        let dt = self.protocol.physics.control_dt();
-        let steps_for = |seconds: f64| (seconds / dt).round() as u64;
-        let base = self.base;
-        match stage {
-            Stage::Close { max_time, settle_speed, settle_time } => {
-                self.force = self.protocol.grip_force;
-                self.close_started = Some(self.steps);
-                let needed = steps_for(*settle_time).max(1);
-                let mut settled = 0;
-                for _ in 0..steps_for(*max_time) {
-                    self.step(&base)?;
-                    let v = self.data.qvel();
-                    let moving = self.world.ids.finger_dof.iter().any(|&d| v[d].abs() >= *settle_speed);
-                    settled = if moving { 0 } else { settled + 1 };
-                    if settled >= needed {
-                        break;
-                    }
-                }
-                self.after_close()
-            }
-            Stage::GravityOn { g } => {
-                self.gravity = *g;
-                Ok(())
-            }
-            Stage::Hold { duration } => (0..steps_for(*duration)).try_for_each(|_| self.step(&base)),
-            Stage::Lift { height, duration } => {
-                let n = steps_for(*duration);
-                for k in 1..=n {
-                    let s = min_jerk(k as f64 / n as f64);
-                    self.step(&(Translation3::new(0.0, 0.0, height * s) * base))?;
-                }
-                self.base = Translation3::new(0.0, 0.0, *height) * base;
-                Ok(())
-            }
-            Stage::ShakeTranslate { axis, frame, amplitude, frequency, cycles, .. } => {
-                let axis = Vector3::from(*axis).normalize();
-                for k in 1..=steps_for(cycles / frequency) {
-                    let offset = axis * *amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
-                    let target = match frame {
-                        AxisFrame::Hand => base * Translation3::from(offset),
-                        AxisFrame::World => Translation3::from(offset) * base,
-                    };
-                    self.step(&target)?;
-                }
-                Ok(())
-            }
-            Stage::ShakeRotate { axis, amplitude, frequency, cycles, .. } => {
-                let axis = Unit::new_normalize(Vector3::from(*axis));
-                let tcp = Translation3::from(self.world.ids.tcp);
-                for k in 1..=steps_for(cycles / frequency) {
-                    let angle = amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
-                    let turn = UnitQuaternion::from_axis_angle(&axis, angle);
-                    self.step(&(base * tcp * turn * tcp.inverse()))?;
-                }
-                Ok(())
-            }
-            Stage::Squeeze { steps, force } => {
-                self.force = *force;
-                (0..*steps).try_for_each(|_| self.step(&base))?;
-                self.record_reference();
-                Ok(())
-            }
-            Stage::RampForce { steps, increment } => {
-                for _ in 0..*steps {
-                    self.force += increment;
-                    self.step(&base)?;
-                }
-                Ok(())
-            }
-            Stage::AttractTo { steps, goal, fraction, kp, kd } => {
-                let q = self.data.qpos();
-                let target = self.world.ids.finger_qpos.map(|a| q[a]);
-                self.finger_hold = Some(FingerHold { target, kp: *kp, kd: *kd });
-                let goal = Vector3::from(*goal);
-                let mut pose = base;
-                for _ in 0..*steps {
-                    // As the published controller: a fraction of the way from where the hand is.
-                    let p = self.hand_pose().translation.vector;
-                    pose.translation.vector = p + (goal - p) * *fraction;
-                    self.step(&pose)?;
-                }
-                self.base = pose;
-                Ok(())
-            }
-            Stage::HoldUntil { step } => {
-                while self.steps < *step {
-                    self.step(&base)?;
-                }
-                Ok(())
-            }
-            Stage::Oscillate { axis, amplitude_per_k, time_constant_per_k, oscillations, centre, .. } => {
-                let axis = Vector3::from(*axis).normalize();
-                let (amplitude, tau) = (amplitude_per_k * self.k, time_constant_per_k * self.k);
-                let steps = *oscillations as u64 * (TAU * tau / dt).floor() as u64;
-                let mut target = base;
-                for n in 1..=steps {
-                    let origin = match centre {
-                        Centre::Fixed => base.translation.vector,
-                        Centre::CurrentHand => self.hand_pose().translation.vector,
-                    };
-                    let offset = axis * amplitude * (n as f64 * dt / tau).sin();
-                    target = Pose::from_parts(Translation3::from(origin + offset), base.rotation);
-                    self.step(&target)?;
-                }
-                if *centre == Centre::CurrentHand {
-                    self.base = target;
-                }
-                Ok(())
-            }
-            Stage::RandomRotations { count, move_time, hold_time, pivot, .. } => {
-                for _ in 0..*count {
-                    let rotation = random_rotation(&mut self.rng);
-                    let goal = self.turned(&self.base, rotation, *pivot);
-                    self.move_to(goal, *move_time)?;
-                    self.hold(*hold_time)?;
-                }
-                Ok(())
-            }
-            Stage::RandomRotateTranslate { count, move_time, hold_time, distance_per_k, pivot, drift, .. } => {
-                let distance = distance_per_k * self.k;
-                for _ in 0..*count {
-                    let rotation = random_rotation(&mut self.rng);
-                    let shift = random_axis(&mut self.rng) * distance;
-                    let turned = self.turned(&base, rotation, *pivot);
-                    if *drift {
-                        for _ in 0..steps_for(move_time + hold_time) {
-                            let hand = self.hand_pose().translation.vector;
-                            self.base = Pose::from_parts(Translation3::from(hand + shift), turned.rotation);
-                            self.step(&self.base.clone())?;
-                        }
-                    } else {
-                        self.move_to(Translation3::from(shift) * turned, *move_time)?;
-                        self.hold(*hold_time)?;
-                    }
-                }
-                Ok(())
-            }
-        }
-    }
-
-    fn hold(&mut self, duration: f64) -> StageResult {
-        let base = self.base;
-        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
-        (0..steps).try_for_each(|_| self.step(&base))
-    }
-
-    /// Moves the hand target from the current base to `goal` with a minimum-jerk profile
-    /// (position interpolated, orientation slerped); a zero duration jumps.
-    fn move_to(&mut self, goal: Pose, duration: f64) -> StageResult {
-        let start = self.base;
-        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
-        for n in 1..=steps {
-            let s = min_jerk(n as f64 / steps as f64);
-            let translation = start.translation.vector.lerp(&goal.translation.vector, s);
-            let rotation = start.rotation.slerp(&goal.rotation, s);
-            self.step(&Pose::from_parts(Translation3::from(translation), rotation))?;
-        }
-        self.base = goal;
-        Ok(())
-    }
-
-    /// `pose` turned to the absolute orientation `rotation`, keeping `pivot` in place.
-    fn turned(&self, pose: &Pose, rotation: UnitQuaternion<f64>, pivot: Pivot) -> Pose {
-        let translation = match pivot {
-            Pivot::HandOrigin => pose.translation.vector,
-            Pivot::Tcp => (pose * Point3::from(self.world.ids.tcp)).coords - rotation * self.world.ids.tcp,
-        };
-        Pose::from_parts(Translation3::from(translation), rotation)
-    }
-
     /// After closing: classify a miss, record the gap, contacts and the reference pose.
     fn after_close(&mut self) -> StageResult {
         let q = self.data.qpos();
@@ -460,34 +289,6 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         }
     }
 
-    /// Hand–object contacts for the analytics, about the object's COM in its frame.
-    fn contacts(&self, source: ContactSource) -> Vec<Contact> {
-        let ids = &self.world.ids;
-        let geom_body = self.world.model.geom_bodyid();
-        let hand: Vec<usize> = match source {
-            ContactSource::Fingers => ids.finger_bodies.to_vec(),
-            ContactSource::Hand => vec![ids.hand_body, ids.finger_bodies[0], ids.finger_bodies[1]],
-        };
-        let b = ids.object_body;
-        let frame = pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b]);
-        let com = Point3::from(self.data.xipos()[b]);
-        let mut contacts = Vec::new();
-        for (i, c) in self.data.contact().iter().enumerate() {
-            let bodies = [geom_body[c.geom[0] as usize] as usize, geom_body[c.geom[1] as usize] as usize];
-            let Some(object_side) = bodies.iter().position(|&body| body == b) else { continue };
-            if !hand.contains(&bodies[1 - object_side]) {
-                continue;
-            }
-            // MuJoCo's normal points from the first geom to the second; ours into the object.
-            let sign = if object_side == 1 { 1.0 } else { -1.0 };
-            let normal = Vector3::new(c.frame[0], c.frame[1], c.frame[2]) * sign;
-            let torsion = if c.dim >= 4 { c.friction[1] } else { 0.0 };
-            let force = self.data.contact_force(i)[0];
-            contacts.push(Contact::from_world(Point3::from(c.pos), normal, &frame, com, [c.friction[0], torsion], force));
-        }
-        contacts
-    }
-
     /// One protocol step (`substeps` MuJoCo steps) with the hand target at `target`.
     fn step(&mut self, target: &Pose) -> StageResult {
         let ids = &self.world.ids;
@@ -544,73 +345,4 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         Ok(())
     }
 
-    /// Number of contacts of each finger with the object.
-    fn finger_contacts(&self) -> [u32; 2] {
-        let ids = &self.world.ids;
-        let geom_body = self.world.model.geom_bodyid();
-        let mut count = [0; 2];
-        for c in self.data.contact() {
-            let bodies = [geom_body[c.geom[0] as usize] as usize, geom_body[c.geom[1] as usize] as usize];
-            if !bodies.contains(&ids.object_body) {
-                continue;
-            }
-            for (i, &finger) in ids.finger_bodies.iter().enumerate() {
-                if bodies.contains(&finger) {
-                    count[i] += 1;
-                }
-            }
-        }
-        count
-    }
-
-    /// Deepest penetration between any hand geom and the object, m (0 when apart).
-    fn max_penetration(&self) -> f64 {
-        let object = self.world.ids.object_body;
-        let geom_body = self.world.model.geom_bodyid();
-        self.data
-            .contact()
-            .iter()
-            .filter(|c| [c.geom[0], c.geom[1]].iter().any(|&g| geom_body[g as usize] as usize == object))
-            .map(|c| -c.dist)
-            .fold(0.0, f64::max)
-    }
-
-    fn hand_pose(&self) -> Pose {
-        let b = self.world.ids.hand_body;
-        pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b])
-    }
-
-    /// Object pose with its origin at the COM (so displacement measures the COM).
-    fn object_com_pose(&self) -> Pose {
-        let b = self.world.ids.object_body;
-        let frame = pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b]);
-        let com = self.data.xipos()[b];
-        Pose::from_parts(Translation3::new(com[0], com[1], com[2]), frame.rotation)
-    }
-
-    fn hand_object_distance(&self) -> f64 {
-        let xpos = self.data.xpos();
-        let (h, o) = (xpos[self.world.ids.hand_body], xpos[self.world.ids.object_body]);
-        ((h[0] - o[0]).powi(2) + (h[1] - o[1]).powi(2) + (h[2] - o[2]).powi(2)).sqrt()
-    }
-}
-
-/// Minimum-jerk interpolation 10τ³ − 15τ⁴ + 6τ⁵ (zero speed and acceleration at both ends).
-fn min_jerk(tau: f64) -> f64 {
-    tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau)
-}
-
-/// A rotation uniform on SO(3) (Shoemake's method).
-fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
-    let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
-    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    UnitQuaternion::from_quaternion(Quaternion::new(b * (TAU * u3).cos(), a * (TAU * u2).sin(), a * (TAU * u2).cos(), b * (TAU * u3).sin()))
-}
-
-/// A direction uniform on the unit sphere.
-fn random_axis(rng: &mut impl Rng) -> Vector3<f64> {
-    let z: f64 = rng.random_range(-1.0..=1.0);
-    let phi = rng.random_range(0.0..TAU);
-    let r = (1.0 - z * z).sqrt();
-    Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }

@@ -1,0 +1,203 @@
+//! The protocol stages: how each one moves the hand target and drives the fingers.
+
+use std::f64::consts::TAU;
+
+use nalgebra::{Point3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::Rng;
+
+use super::{FingerHold, Sim, StageResult};
+use crate::geometry::pose::Pose;
+use crate::sim::protocol::{AxisFrame, Centre, Pivot, Stage};
+
+impl Sim<'_, '_, '_> {
+    pub(super) fn run_stage(&mut self, stage: &Stage) -> StageResult {
+        let dt = self.protocol.physics.control_dt();
+        let steps_for = |seconds: f64| (seconds / dt).round() as u64;
+        let base = self.base;
+        match stage {
+            Stage::Close { max_time, settle_speed, settle_time } => {
+                self.force = self.protocol.grip_force;
+                self.close_started = Some(self.steps);
+                let needed = steps_for(*settle_time).max(1);
+                let mut settled = 0;
+                for _ in 0..steps_for(*max_time) {
+                    self.step(&base)?;
+                    let v = self.data.qvel();
+                    let moving = self.world.ids.finger_dof.iter().any(|&d| v[d].abs() >= *settle_speed);
+                    settled = if moving { 0 } else { settled + 1 };
+                    if settled >= needed {
+                        break;
+                    }
+                }
+                self.after_close()
+            }
+            Stage::GravityOn { g } => {
+                self.gravity = *g;
+                Ok(())
+            }
+            Stage::Hold { duration } => (0..steps_for(*duration)).try_for_each(|_| self.step(&base)),
+            Stage::Lift { height, duration } => {
+                let n = steps_for(*duration);
+                for k in 1..=n {
+                    let s = min_jerk(k as f64 / n as f64);
+                    self.step(&(Translation3::new(0.0, 0.0, height * s) * base))?;
+                }
+                self.base = Translation3::new(0.0, 0.0, *height) * base;
+                Ok(())
+            }
+            Stage::ShakeTranslate { axis, frame, amplitude, frequency, cycles, .. } => {
+                let axis = Vector3::from(*axis).normalize();
+                for k in 1..=steps_for(cycles / frequency) {
+                    let offset = axis * *amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
+                    let target = match frame {
+                        AxisFrame::Hand => base * Translation3::from(offset),
+                        AxisFrame::World => Translation3::from(offset) * base,
+                    };
+                    self.step(&target)?;
+                }
+                Ok(())
+            }
+            Stage::ShakeRotate { axis, amplitude, frequency, cycles, .. } => {
+                let axis = Unit::new_normalize(Vector3::from(*axis));
+                let tcp = Translation3::from(self.world.ids.tcp);
+                for k in 1..=steps_for(cycles / frequency) {
+                    let angle = amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
+                    let turn = UnitQuaternion::from_axis_angle(&axis, angle);
+                    self.step(&(base * tcp * turn * tcp.inverse()))?;
+                }
+                Ok(())
+            }
+            Stage::Squeeze { steps, force } => {
+                self.force = *force;
+                (0..*steps).try_for_each(|_| self.step(&base))?;
+                self.record_reference();
+                Ok(())
+            }
+            Stage::RampForce { steps, increment } => {
+                for _ in 0..*steps {
+                    self.force += increment;
+                    self.step(&base)?;
+                }
+                Ok(())
+            }
+            Stage::AttractTo { steps, goal, fraction, kp, kd } => {
+                let q = self.data.qpos();
+                let target = self.world.ids.finger_qpos.map(|a| q[a]);
+                self.finger_hold = Some(FingerHold { target, kp: *kp, kd: *kd });
+                let goal = Vector3::from(*goal);
+                let mut pose = base;
+                for _ in 0..*steps {
+                    // As the published controller: a fraction of the way from where the hand is.
+                    let p = self.hand_pose().translation.vector;
+                    pose.translation.vector = p + (goal - p) * *fraction;
+                    self.step(&pose)?;
+                }
+                self.base = pose;
+                Ok(())
+            }
+            Stage::HoldUntil { step } => {
+                while self.steps < *step {
+                    self.step(&base)?;
+                }
+                Ok(())
+            }
+            Stage::Oscillate { axis, amplitude_per_k, time_constant_per_k, oscillations, centre, .. } => {
+                let axis = Vector3::from(*axis).normalize();
+                let (amplitude, tau) = (amplitude_per_k * self.k, time_constant_per_k * self.k);
+                let steps = *oscillations as u64 * (TAU * tau / dt).floor() as u64;
+                let mut target = base;
+                for n in 1..=steps {
+                    let origin = match centre {
+                        Centre::Fixed => base.translation.vector,
+                        Centre::CurrentHand => self.hand_pose().translation.vector,
+                    };
+                    let offset = axis * amplitude * (n as f64 * dt / tau).sin();
+                    target = Pose::from_parts(Translation3::from(origin + offset), base.rotation);
+                    self.step(&target)?;
+                }
+                if *centre == Centre::CurrentHand {
+                    self.base = target;
+                }
+                Ok(())
+            }
+            Stage::RandomRotations { count, move_time, hold_time, pivot, .. } => {
+                for _ in 0..*count {
+                    let rotation = random_rotation(&mut self.rng);
+                    let goal = self.turned(&self.base, rotation, *pivot);
+                    self.move_to(goal, *move_time)?;
+                    self.hold(*hold_time)?;
+                }
+                Ok(())
+            }
+            Stage::RandomRotateTranslate { count, move_time, hold_time, distance_per_k, pivot, drift, .. } => {
+                let distance = distance_per_k * self.k;
+                for _ in 0..*count {
+                    let rotation = random_rotation(&mut self.rng);
+                    let shift = random_axis(&mut self.rng) * distance;
+                    let turned = self.turned(&base, rotation, *pivot);
+                    if *drift {
+                        for _ in 0..steps_for(move_time + hold_time) {
+                            let hand = self.hand_pose().translation.vector;
+                            self.base = Pose::from_parts(Translation3::from(hand + shift), turned.rotation);
+                            self.step(&self.base.clone())?;
+                        }
+                    } else {
+                        self.move_to(Translation3::from(shift) * turned, *move_time)?;
+                        self.hold(*hold_time)?;
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    pub(super) fn hold(&mut self, duration: f64) -> StageResult {
+        let base = self.base;
+        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
+        (0..steps).try_for_each(|_| self.step(&base))
+    }
+
+    /// Moves the hand target from the current base to `goal` with a minimum-jerk profile
+    /// (position interpolated, orientation slerped); a zero duration jumps.
+    pub(super) fn move_to(&mut self, goal: Pose, duration: f64) -> StageResult {
+        let start = self.base;
+        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
+        for n in 1..=steps {
+            let s = min_jerk(n as f64 / steps as f64);
+            let translation = start.translation.vector.lerp(&goal.translation.vector, s);
+            let rotation = start.rotation.slerp(&goal.rotation, s);
+            self.step(&Pose::from_parts(Translation3::from(translation), rotation))?;
+        }
+        self.base = goal;
+        Ok(())
+    }
+
+    /// `pose` turned to the absolute orientation `rotation`, keeping `pivot` in place.
+    pub(super) fn turned(&self, pose: &Pose, rotation: UnitQuaternion<f64>, pivot: Pivot) -> Pose {
+        let translation = match pivot {
+            Pivot::HandOrigin => pose.translation.vector,
+            Pivot::Tcp => (pose * Point3::from(self.world.ids.tcp)).coords - rotation * self.world.ids.tcp,
+        };
+        Pose::from_parts(Translation3::from(translation), rotation)
+    }
+}
+
+/// Minimum-jerk interpolation 10τ³ − 15τ⁴ + 6τ⁵ (zero speed and acceleration at both ends).
+fn min_jerk(tau: f64) -> f64 {
+    tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+}
+
+/// A rotation uniform on SO(3) (Shoemake's method).
+fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
+    let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    UnitQuaternion::from_quaternion(Quaternion::new(b * (TAU * u3).cos(), a * (TAU * u2).sin(), a * (TAU * u2).cos(), b * (TAU * u3).sin()))
+}
+
+/// A direction uniform on the unit sphere.
+fn random_axis(rng: &mut impl Rng) -> Vector3<f64> {
+    let z: f64 = rng.random_range(-1.0..=1.0);
+    let phi = rng.random_range(0.0..TAU);
+    let r = (1.0 - z * z).sqrt();
+    Vector3::new(r * phi.cos(), r * phi.sin(), z)
+}
