@@ -180,14 +180,8 @@ impl FrameConvention {
 
     /// C as a pose; its rotation must be a proper rotation.
     fn offset(&self) -> Result<Pose> {
-        let mut m = Matrix4::identity();
-        for r in 0..3 {
-            for c in 0..3 {
-                m[(r, c)] = self.rotation[r][c];
-            }
-            m[(r, 3)] = self.translation[r];
-        }
-        pose_from_matrix(&m)
+        let rotation = Matrix3::from_fn(|r, c| self.rotation[r][c]);
+        pose_from_matrix(&homogeneous(&rotation, &Vector3::from(self.translation)))
     }
 
     pub fn apply(&self, poses: &mut [Pose]) -> Result<()> {

@@ -20,11 +20,8 @@ pub fn origin_strictly_inside(w: &DMatrix<f64>) -> Result<bool, String> {
         return Ok(false);
     }
     // Variables [λ₁ … λₙ, t]; rows: Wλ = 0, Σλ = 1 (zero cone), then λᵢ − t ≥ 0.
-    let mut triplets = Triplets::default();
+    let mut triplets = Triplets::wrench_rows(w);
     for j in 0..n {
-        for i in 0..6 {
-            triplets.push(i, j, w[(i, j)]);
-        }
         triplets.push(6, j, 1.0);
         triplets.push(7 + j, j, -1.0);
         triplets.push(7 + j, n, 1.0);
@@ -46,11 +43,8 @@ pub fn resists(w: &DMatrix<f64>, wrench: &Vector6<f64>) -> Result<bool, String> 
     if n == 0 {
         return Ok(wrench.norm() == 0.0);
     }
-    let mut triplets = Triplets::default();
+    let mut triplets = Triplets::wrench_rows(w);
     for j in 0..n {
-        for i in 0..6 {
-            triplets.push(i, j, w[(i, j)]);
-        }
         triplets.push(6 + j, j, -1.0);
     }
     let mut b = vec![0.0; 6 + n];
@@ -121,6 +115,17 @@ struct Triplets {
 }
 
 impl Triplets {
+    /// The constraint rows shared by both LPs: W itself in rows 0–5, one column per λ.
+    fn wrench_rows(w: &DMatrix<f64>) -> Triplets {
+        let mut triplets = Triplets::default();
+        for j in 0..w.ncols() {
+            for i in 0..6 {
+                triplets.push(i, j, w[(i, j)]);
+            }
+        }
+        triplets
+    }
+
     fn push(&mut self, row: usize, col: usize, value: f64) {
         if value != 0.0 {
             self.rows.push(row);

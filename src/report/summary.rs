@@ -107,14 +107,6 @@ pub struct RunSummary {
     pub errors: Vec<ObjectError>,
 }
 
-impl Tally {
-    pub fn of<'a>(records: impl IntoIterator<Item = &'a GraspRecord>) -> Self {
-        let mut counter = TallyCounter::default();
-        records.into_iter().for_each(|r| counter.add(r));
-        counter.tally()
-    }
-}
-
 /// Counts records one at a time, so a run's summary never needs its records in memory (only
 /// σ_min and ε of successful grasps are kept, for the medians).
 #[derive(Debug, Clone, Default)]

@@ -12,7 +12,7 @@ use crate::sim::protocol::{AxisFrame, Centre, Pivot, Stage};
 impl Sim<'_, '_, '_> {
     pub(super) fn run_stage(&mut self, stage: &Stage) -> StageResult {
         let dt = self.protocol.physics.control_dt();
-        let steps_for = |seconds: f64| (seconds / dt).round() as u64;
+        let steps_for = |seconds: f64| steps_in(seconds, dt);
         let base = self.base;
         match stage {
             Stage::Close { max_time, settle_speed, settle_time } => {
@@ -35,7 +35,7 @@ impl Sim<'_, '_, '_> {
                 self.gravity = *g;
                 Ok(())
             }
-            Stage::Hold { duration } => (0..steps_for(*duration)).try_for_each(|_| self.step(&base)),
+            Stage::Hold { duration } => self.hold(*duration),
             Stage::Lift { height, duration } => {
                 let n = steps_for(*duration);
                 for k in 1..=n {
@@ -151,17 +151,20 @@ impl Sim<'_, '_, '_> {
         }
     }
 
+    fn steps_for(&self, seconds: f64) -> u64 {
+        steps_in(seconds, self.protocol.physics.control_dt())
+    }
+
     pub(super) fn hold(&mut self, duration: f64) -> StageResult {
         let base = self.base;
-        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
-        (0..steps).try_for_each(|_| self.step(&base))
+        (0..self.steps_for(duration)).try_for_each(|_| self.step(&base))
     }
 
     /// Moves the hand target from the current base to `goal` with a minimum-jerk profile
     /// (position interpolated, orientation slerped); a zero duration jumps.
     pub(super) fn move_to(&mut self, goal: Pose, duration: f64) -> StageResult {
         let start = self.base;
-        let steps = (duration / self.protocol.physics.control_dt()).round() as u64;
+        let steps = self.steps_for(duration);
         for n in 1..=steps {
             let s = min_jerk(n as f64 / steps as f64);
             let translation = start.translation.vector.lerp(&goal.translation.vector, s);
@@ -180,6 +183,11 @@ impl Sim<'_, '_, '_> {
         };
         Pose::from_parts(Translation3::from(translation), rotation)
     }
+}
+
+/// Control steps of length `dt` that make up `seconds`.
+fn steps_in(seconds: f64, dt: f64) -> u64 {
+    (seconds / dt).round() as u64
 }
 
 /// Minimum-jerk interpolation 10τ³ − 15τ⁴ + 6τ⁵ (zero speed and acceleration at both ends).
