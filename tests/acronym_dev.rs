@@ -22,7 +22,7 @@ fn run(protocol: &str, sample: &str) -> Option<(serde_json::Value, Vec<serde_jso
 }
 
 #[test]
-fn acronym_protocol_agrees_with_flex_labels_better_than_chance() {
+fn acronym_protocol_agrees_with_flex_labels_on_the_mug() {
     let Some((summary, records)) = run("acronym", "60") else { return };
     assert_eq!(records.len(), 60);
     assert!(records.iter().all(|r| r["label"].is_boolean()), "labels missing from records");
@@ -35,7 +35,8 @@ fn acronym_protocol_agrees_with_flex_labels_better_than_chance() {
     assert_eq!(total, 60);
     let balanced = agreement["balanced_accuracy"].as_f64().unwrap();
     eprintln!("mug, 60 grasps: balanced accuracy {balanced:.3}");
-    assert!(balanced > 0.65, "balanced accuracy {balanced}");
+    // v2 scores 0.935 on this sample (0.842 on the whole mug); v1's sharp-edged fingertips 0.868.
+    assert!(balanced > 0.9, "balanced accuracy {balanced}");
     let geometry = &summary["objects"][0]["geometry"];
     assert!(geometry["hull_count"].as_u64().unwrap() > 4, "the mug must be decomposed: {geometry}");
 }
@@ -80,4 +81,31 @@ fn thesis_protocol_gives_table_3_1_numbers_on_the_mug() {
     assert!(success > 0.2, "the se3dif part holds too few mug grasps: {success}");
     assert!(robust["absolute"].as_f64().unwrap() <= success);
     assert!(closure["absolute"].as_f64().unwrap() <= success);
+}
+
+/// The closing disturbs the object as FleX's did: our per-grasp closing rotation follows the
+/// file's own `object_motion_during_closing_angular` (r = 0.69 on this sample; 0.3–0.7 per dev
+/// object, 0.5 pooled, on 100 grasps each).
+#[test]
+fn closing_rotation_follows_flex_closing_motion() {
+    let Some((_, records)) = run("acronym", "60") else { return };
+    let h5 = acronym_root().unwrap().join("grasps").join(format!("{MUG}.h5"));
+    let file = hdf5_pure::File::open(&h5).unwrap();
+    let flex = file.dataset("grasps/qualities/flex/object_motion_during_closing_angular").unwrap().read_f64().unwrap();
+    let pairs: Vec<(f64, f64)> = records
+        .iter()
+        .filter_map(|r| Some((r["measurements"]["closing_rotation"].as_f64()?, flex[r["grasp_index"].as_u64()? as usize])))
+        .collect();
+    assert!(pairs.len() > 50, "closing rotation missing: {} of 60 records have it", pairs.len());
+    let r = pearson(&pairs);
+    eprintln!("mug, 60 grasps: closing rotation vs FleX's, r = {r:.2}");
+    assert!(r > 0.4, "closing rotation does not follow FleX's: r = {r}");
+}
+
+fn pearson(pairs: &[(f64, f64)]) -> f64 {
+    let n = pairs.len() as f64;
+    let (mx, my) = (pairs.iter().map(|p| p.0).sum::<f64>() / n, pairs.iter().map(|p| p.1).sum::<f64>() / n);
+    let cov: f64 = pairs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let (vx, vy): (f64, f64) = (pairs.iter().map(|p| (p.0 - mx).powi(2)).sum(), pairs.iter().map(|p| (p.1 - my).powi(2)).sum());
+    cov / (vx * vy).sqrt()
 }

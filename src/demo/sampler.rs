@@ -128,8 +128,12 @@ mod tests {
     #[test]
     fn hand_boxes_come_from_the_mjcf() {
         let boxes = open_hand_boxes();
-        assert_eq!(boxes.len(), 6, "palm, palm bar, and pad and body of each finger");
-        assert!(boxes.contains(&([0.04715, 0.0, 0.1034], [0.00715, 0.0087, 0.0088])));
+        assert_eq!(boxes.len(), 10, "palm, palm bar, and pad, tip, tip back and body of each finger");
+        assert!(boxes.contains(&([0.04715, 0.0, 0.1009], [0.00715, 0.0087, 0.0063])));
+        let tip = boxes.iter().find(|(c, _)| c[0] == 0.045).expect("the left fingertip capsule");
+        for (got, want) in tip.1.iter().zip([0.005, 0.0087, 0.005]) {
+            assert!((got - want).abs() < 1e-12, "capsule bounding box {:?}", tip.1);
+        }
     }
 
     #[test]

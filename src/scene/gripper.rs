@@ -73,7 +73,7 @@ impl Gripper {
 
     pub fn info(&self) -> GripperInfo {
         match self {
-            Gripper::Franka => GripperInfo { name: "franka (mjcf/franka_hand.xml)".into(), spec: None, grip_force: None },
+            Gripper::Franka => GripperInfo { name: "franka v2 (mjcf/franka_hand.xml, rounded fingertips)".into(), spec: None, grip_force: None },
             Gripper::Urdf(g) => GripperInfo { name: g.name.clone(), spec: Some(g.spec.clone()), grip_force: Some(g.grip_force) },
         }
     }

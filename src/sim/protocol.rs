@@ -1,6 +1,8 @@
 //! Protocols as versioned data: a physics block, a grip force, a list of stages and a success
 //! rule. Every report embeds the whole struct, so a number can always be traced to its settings.
-//! Changing any value of a preset requires bumping its `version`.
+//! Changing any value of a preset requires bumping its `version`, and so does a change of the
+//! bundled hand's geometry, which every preset's results depend on (acronym, lift, full and
+//! thesis v2, se3dif v3: the rounded fingertips).
 
 use serde::{Deserialize, Serialize};
 
@@ -180,7 +182,7 @@ fn grasp_physics() -> Physics {
 fn acronym() -> Protocol {
     Protocol {
         name: "acronym".into(),
-        version: 1,
+        version: 2,
         description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
@@ -220,7 +222,7 @@ fn acronym() -> Protocol {
 fn lift() -> Protocol {
     Protocol {
         name: "lift".into(),
-        version: 1,
+        version: 2,
         description: "Close without gravity, switch gravity on, lift 15 cm in 0.75 s, hold 0.5 s, shake ±2 cm \
                       at 2 Hz vertically; success = both fingers touch the object and its COM moved less \
                       than 3 cm in the hand frame."
@@ -266,7 +268,7 @@ fn lift() -> Protocol {
 fn se3dif() -> Protocol {
     Protocol {
         name: "se3dif".into(),
-        version: 2,
+        version: 3,
         description: "Reproduction of the SE(3)-DiffusionFields Isaac Gym evaluator: 250 Hz, no gravity, \
                       force schedule 0.6 N → 100.6 N, lift toward world (0,0,2) with an object starting at \
                       z = 0.9, success = hand origin within 0.3 m of the object origin at step 700."
@@ -360,7 +362,7 @@ fn corrected_perturbations() -> Vec<Stage> {
 fn full() -> Protocol {
     Protocol {
         name: "full".into(),
-        version: 1,
+        version: 2,
         description: "The lift protocol, then the thesis's perturbation tests as its text defines them (shakes \
                       along x, y, z about a fixed centre, five random orientations about the grasp centre, five \
                       random orientations with a 0.05k move), k ~ U[0.4, 0.8]; grasp matrix with 8-edge friction \
@@ -391,7 +393,7 @@ fn thesis() -> Protocol {
     let (episode, pause) = (0.604, 0.204);
     Protocol {
         name: "thesis".into(),
-        version: 1,
+        version: 2,
         description: "The se3dif protocol, then the thesis's published robustness code (shakes of A = 0.05k \
                       added to the current hand position, so the hand drifts; five absolute random orientations \
                       about the hand origin; five with a 0.05k move re-added every step) until step 3500, and \
