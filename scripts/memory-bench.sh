@@ -17,6 +17,8 @@ p["stages"] = p["stages"][:1]
 json.dump(p, open(sys.argv[1], "w"))' "$work/close.json"
 for per_object in 400 4000; do
     $B demo --out "$work/data$per_object" --grasps "$per_object" > /dev/null
+    # Decompose first (cached), so that the peak measures the run rather than V-HACD's voxels.
+    $B eval --dataset "$work/data$per_object" --protocol-file "$work/close.json" --sample 1 --quiet --out "$work/warm$per_object" > /dev/null
     /usr/bin/time -f "%M" -o "$work/rss" $B eval --dataset "$work/data$per_object" --protocol-file "$work/close.json" \
         --threads 2 --quiet --out "$work/out$per_object" > /dev/null
     grasps=$(wc -l < "$work/out$per_object/grasps.jsonl")
