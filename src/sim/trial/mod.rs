@@ -5,12 +5,11 @@ mod observe;
 mod stages;
 
 use mujoco_rs::prelude::*;
-use nalgebra::UnitQuaternion;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
+use crate::geometry::pose::{Pose, mj_quat};
 use crate::metrics::quality::{GraspQuality, assess};
 use crate::sim::physics::FingerDrive;
 use crate::sim::protocol::{Protocol, Stage, SuccessRule};
@@ -109,8 +108,6 @@ struct Sim<'w, 'd, 'm> {
     close_started: Option<u64>,
     /// Object pose in the hand frame at the end of closing.
     reference: Option<Pose>,
-    /// Object orientation (world) when the trial started.
-    start_orientation: UnitQuaternion<f64>,
     measurements: Measurements,
     /// Perturbation scale of this grasp.
     k: f64,
@@ -157,8 +154,6 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         quality_rng.set_stream(1);
         // k = 1 when the protocol gives no range: `*_per_k` values are then plain values.
         let k = protocol.perturbation_scale.map_or(1.0, |[low, high]| rng.random_range(low..=high));
-        let b = world.ids.object_body;
-        let start_orientation = pose_from_mj(&data.xpos()[b], &data.xquat()[b]).rotation;
         Sim {
             world,
             data,
@@ -170,7 +165,6 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             steps: 0,
             close_started: None,
             reference: None,
-            start_orientation,
             measurements: Measurements::default(),
             k,
             rng,
@@ -232,7 +226,8 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         self.measurements.closed_gap = Some(gap);
         let touching = self.finger_contacts();
         self.measurements.contacts_after_close = Some(touching.iter().sum());
-        self.measurements.closing_rotation = Some(self.start_orientation.angle_to(&self.object_com_pose().rotation));
+        // The object starts at the world frame (scene_xml), so its orientation is the turn since.
+        self.measurements.closing_rotation = Some(self.object_com_pose().rotation.angle());
         self.record_reference();
         match touching {
             [0, 0] => Err(fail("nothing_grasped", format!("fingers closed to a {:.1} mm gap without touching the object", gap * 1e3))),
