@@ -278,13 +278,16 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
 }
 
 fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result<()> {
-    if r.protocol != options.protocol.name || r.protocol_version != options.protocol.version || r.seed != options.seed {
+    let same_protocol = r.protocol == options.protocol.name && r.protocol_version == options.protocol.version;
+    if !same_protocol || r.seed != options.seed || r.mjgrasp_version != crate::VERSION {
         bail!(
-            "{}: holds results of another run (protocol {} v{}, seed {}); resume with the same settings or choose a new --out",
+            "{}: holds results of another run (protocol {} v{}, seed {}, mjgrasp {}); resume with the same settings and \
+             mjgrasp version or choose a new --out",
             path.display(),
             r.protocol,
             r.protocol_version,
-            r.seed
+            r.seed,
+            r.mjgrasp_version
         );
     }
     Ok(())

@@ -73,6 +73,14 @@ fn resuming_with_other_settings_is_refused() {
     std::fs::remove_file(out.join("run.json")).unwrap();
     let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "acronym", "--out", out.to_str().unwrap()]);
     assert!(stderr(&run).contains("holds results of another run"), "{}", stderr(&run));
+    // Records of another mjgrasp version (whose results may differ) are not mixed in.
+    let records = out.join("grasps.jsonl");
+    let text = std::fs::read_to_string(&records).unwrap();
+    std::fs::write(&records, text.replace(&format!("\"mjgrasp_version\":\"{}\"", env!("CARGO_PKG_VERSION")), "\"mjgrasp_version\":\"0.0.9\"")).unwrap();
+    let _ = std::fs::remove_file(out.join("run.json"));
+    let run = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--seed", "7", "--out", out.to_str().unwrap()]);
+    assert!(!run.status.success());
+    assert!(stderr(&run).contains("mjgrasp 0.0.9"), "{}", stderr(&run));
 }
 
 #[test]

@@ -43,9 +43,18 @@ pub fn pose_from_matrix(m: &Matrix4<f64>) -> Result<Pose> {
             r.determinant()
         );
     }
-    let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
+    let rotation = UnitQuaternion::from_rotation_matrix(&nearest_rotation(&r));
     let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
     Ok(Isometry3::from_parts(Translation3::from(t), rotation))
+}
+
+/// The rotation nearest to `r` (its polar factor U·Vᵀ; det r > 0). nalgebra's
+/// `Rotation3::from_matrix` iterates from the identity and stays there for an exact half-turn
+/// (a symmetric R), which ACRONYM stores for about one grasp in eighty.
+fn nearest_rotation(r: &Matrix3<f64>) -> Rotation3<f64> {
+    let svd = r.svd(true, true);
+    let (u, v_t) = (svd.u.expect("computed"), svd.v_t.expect("computed"));
+    Rotation3::from_matrix_unchecked(u * v_t)
 }
 
 /// Position and rotation error between two poses: (metres, radians).
@@ -105,6 +114,21 @@ mod tests {
         m[(2, 2)] = -1.0;
         assert!(pose_from_matrix(&m).is_err());
         assert!(poses_from_rows(&[0.0; 12], &[1, 3, 4]).unwrap_err().to_string().contains("[N, 4, 4]"));
+    }
+
+    #[test]
+    fn half_turns_keep_their_orientation() {
+        // A half-turn about n is 2nnᵀ − I, an exactly symmetric matrix, as ACRONYM stores some;
+        // the old conversion left about one in eight of them at the identity.
+        for i in 0..200 {
+            let (a, b) = (0.1 * i as f64, 0.37 * i as f64);
+            let n = Vector3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos());
+            let r: Matrix3<f64> = 2.0 * n * n.transpose() - Matrix3::identity();
+            let mut m = Matrix4::identity();
+            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
+            let pose = pose_from_matrix(&m).unwrap();
+            assert!((pose.rotation.to_rotation_matrix().into_inner() - r).abs().max() < 1e-9, "half-turn about {n}");
+        }
     }
 
     #[test]
