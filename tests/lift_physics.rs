@@ -8,13 +8,13 @@ use mjgrasp::geometry::pose::Pose;
 use mjgrasp::inputs::acronym::MassProperties;
 use mjgrasp::scene::{ObjectModel, scene_xml};
 use mjgrasp::sim::protocol::{Protocol, Stage};
-use mjgrasp::sim::trial::run_trial;
+use mjgrasp::sim::trial::{TrialOutcome, run_trial};
 use mjgrasp::sim::world::World;
 use nalgebra::{Matrix3, Vector3};
 
 const HALF: [f64; 3] = [0.02, 0.03, 0.03];
 
-fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
+fn box_trial(mass: f64, friction: f64, protocol: &Protocol) -> TrialOutcome {
     let corners: Vec<[f64; 3]> = (0..8)
         .map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] }))
         .collect();
@@ -28,18 +28,26 @@ fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
     // From above (approach −z, so the palm cannot carry the box), fingers closing along x
     // across the 4 cm side, the palm bar 4 mm above the box.
     let grasp = Pose::new(Vector3::new(0.0, 0.0, 0.1), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
-    let outcome = run_trial(&world, &mut data, protocol, &grasp, 0, u64::MAX);
+    run_trial(&world, &mut data, protocol, &grasp, 0, u64::MAX)
+}
+
+fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
+    let outcome = box_trial(mass, friction, protocol);
     let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
     assert!(!matches!(stage, Some("sim_error" | "start_penetration" | "nothing_grasped")), "{outcome:?}");
     outcome.success
 }
 
-/// The `lift` preset cut after its first hold with gravity on.
+/// The `lift` preset cut after its first hold with gravity on, held one second.
 fn static_lift(grip_force: f64) -> Protocol {
+    static_lift_for(grip_force, 1.0)
+}
+
+fn static_lift_for(grip_force: f64, hold_time: f64) -> Protocol {
     let mut protocol = Protocol::preset("lift").unwrap();
     let hold = protocol.stages.iter().position(|s| matches!(s, Stage::Hold { .. })).unwrap();
     protocol.stages.truncate(hold + 1);
-    protocol.stages[hold] = Stage::Hold { duration: 1.0 };
+    protocol.stages[hold] = Stage::Hold { duration: hold_time };
     protocol.grip_force = grip_force;
     protocol
 }
@@ -68,3 +76,17 @@ fn slip_boundary_matches_coulomb_within_five_percent() {
     }
 }
 
+
+#[test]
+fn a_trial_ends_once_its_object_has_left_the_shut_fingers() {
+    // Three times the mass the grip can carry falls out early in the hold, however long it is.
+    let (friction, force) = (1.0, 5.0);
+    let mass = 3.0 * 2.0 * friction * force / 9.81;
+    let [short, long] = [1.0, 2.0].map(|hold| box_trial(mass, friction, &static_lift_for(force, hold)));
+    for outcome in [&short, &long] {
+        let failure = outcome.failure.as_ref().expect("the box falls");
+        assert_eq!((failure.stage.as_str(), failure.reason.as_str()), ("hold", "the object left the hand"));
+    }
+    eprintln!("dropped box: ends after {} and {} steps", short.steps, long.steps);
+    assert_eq!(short.steps, long.steps);
+}

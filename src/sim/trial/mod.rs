@@ -117,6 +117,9 @@ struct Sim<'w, 'd, 'm> {
     quality: Option<GraspQuality>,
     analytics_seconds: f64,
     step_budget: u64,
+    /// The running stage, when it must end with the object in both fingers: a trial whose
+    /// object has left for good fails there at once instead of simulating the stage out.
+    must_hold: Option<&'w str>,
 }
 
 #[derive(Clone, Copy)]
@@ -172,6 +175,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             quality: None,
             analytics_seconds: 0.0,
             step_budget: u64::MAX,
+            must_hold: None,
         }
     }
 
@@ -187,11 +191,14 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
             }
         }
         for stage in &self.protocol.stages {
+            let checked = self.protocol.check_contact_each_stage && !matches!(stage, Stage::Close { .. });
+            self.must_hold = (checked && self.reference.is_some()).then(|| stage.name());
             self.run_stage(stage)?;
-            if self.protocol.check_contact_each_stage && !matches!(stage, Stage::Close { .. }) {
+            if checked {
                 self.check_held(stage.name())?;
             }
         }
+        self.must_hold = None;
         self.measure_final();
         if let Some(params) = &self.protocol.quality {
             let started = std::time::Instant::now();
@@ -208,6 +215,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
     fn run_robustness(&mut self) -> StageResult {
         let mut first_lost: Option<Failure> = None;
         for stage in &self.protocol.robustness {
+            self.must_hold = self.protocol.check_contact_each_stage.then(|| stage.name());
             self.run_stage(stage)?;
             if let Err(lost) = self.check_rule(Some(stage.name())) {
                 if self.protocol.check_contact_each_stage {
@@ -327,7 +335,11 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
         if self.steps > self.step_budget {
             return Err(fail("sim_error", format!("step budget of {} steps exceeded", self.step_budget)));
         }
-        self.check_stable()
+        self.check_stable()?;
+        match self.must_hold {
+            Some(stage) if self.object_gone() => Err(fail(stage, "the object left the hand")),
+            _ => Ok(()),
+        }
     }
 
     /// MuJoCo's instability warnings, a non-finite state, or a speed no grasp can reach.

@@ -36,6 +36,16 @@ impl Sim<'_, '_, '_> {
         contacts
     }
 
+    /// The object touches neither finger and the fingers have closed on nothing: with the
+    /// fingers pressed shut, nothing can come back between them.
+    pub(super) fn object_gone(&self) -> bool {
+        /// Total finger opening, m, below which nothing is between the fingers.
+        const SHUT: f64 = 1e-3;
+        let q = self.data.qpos();
+        let gap: f64 = self.world.ids.finger_qpos.iter().map(|&a| q[a]).sum();
+        gap < SHUT && self.finger_contacts() == [0, 0]
+    }
+
     /// Number of contacts of each finger with the object.
     pub(super) fn finger_contacts(&self) -> [u32; 2] {
         let ids = &self.world.ids;
