@@ -35,8 +35,9 @@ fn acronym_protocol_agrees_with_flex_labels_on_the_mug() {
     assert_eq!(total, 60);
     let balanced = agreement["balanced_accuracy"].as_f64().unwrap();
     eprintln!("mug, 60 grasps: balanced accuracy {balanced:.3}");
-    // v2 scores 0.935 on this sample (0.846 on the whole mug); v1's sharp-edged fingertips 0.868.
-    assert!(balanced > 0.9, "balanced accuracy {balanced}");
+    // v3 scores 0.961 on this sample (0.902 on the whole mug); v2's stiffer first touch 0.935,
+    // v1's sharp-edged fingertips 0.868.
+    assert!(balanced > 0.95, "balanced accuracy {balanced}");
     let geometry = &summary["objects"][0]["geometry"];
     assert!(geometry["hull_count"].as_u64().unwrap() > 4, "the mug must be decomposed: {geometry}");
 }
@@ -84,7 +85,7 @@ fn thesis_protocol_gives_table_3_1_numbers_on_the_mug() {
 }
 
 /// The closing disturbs the object as FleX's did: our per-grasp closing rotation follows the
-/// file's own `object_motion_during_closing_angular` (r = 0.67 on this sample; 0.3–0.7 per dev
+/// file's own `object_motion_during_closing_angular` (r = 0.70 on this sample; 0.3–0.7 per dev
 /// object, 0.5 pooled, on 100 grasps each).
 #[test]
 fn closing_rotation_follows_flex_closing_motion() {

@@ -1,8 +1,8 @@
 //! Protocols as versioned data: a physics block, a grip force, a list of stages and a success
 //! rule. Every report embeds the whole struct, so a number can always be traced to its settings.
 //! Changing any value of a preset requires bumping its `version`, and so does a change of the
-//! bundled hand's geometry, which every preset's results depend on (acronym, lift, full and
-//! thesis v2, se3dif v3: the rounded fingertips).
+//! bundled hand's geometry, which every preset's results depend on (lift, full and thesis v2,
+//! se3dif v3: the rounded fingertips; acronym v3: its softer first touch).
 
 use serde::{Deserialize, Serialize};
 
@@ -182,13 +182,20 @@ fn grasp_physics() -> Physics {
 fn acronym() -> Protocol {
     Protocol {
         name: "acronym".into(),
-        version: 2,
+        version: 3,
         description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
             .into(),
-        // Calibrated with a force motor and viscous fingers closing at F/damping = 0.1 m/s.
-        physics: Physics { finger_damping: 200.0, finger_drive: FingerDrive::Motor, ..grasp_physics() },
+        // Calibrated with a force motor and viscous fingers closing at F/damping = 0.1 m/s, and
+        // contacts that stiffen as they press in (impedance 0.85 at first touch, 0.99 from 1 mm),
+        // as a rubber pad does (Hertz: stiffness ∝ √depth).
+        physics: Physics {
+            finger_damping: 200.0,
+            finger_drive: FingerDrive::Motor,
+            solimp: [0.85, 0.99, 0.001],
+            ..grasp_physics()
+        },
         grip_force: 20.0,
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
