@@ -229,8 +229,7 @@ impl<'w, 'd, 'm> Sim<'w, 'd, 'm> {
 
     /// After closing: classify a miss, record the gap, contacts and the reference pose.
     fn after_close(&mut self) -> StageResult {
-        let q = self.data.qpos();
-        let gap: f64 = self.world.ids.finger_qpos.iter().map(|&a| q[a]).sum();
+        let gap = self.finger_gap();
         self.measurements.closed_gap = Some(gap);
         let touching = self.finger_contacts();
         self.measurements.contacts_after_close = Some(touching.iter().sum());

@@ -41,9 +41,13 @@ impl Sim<'_, '_, '_> {
     pub(super) fn object_gone(&self) -> bool {
         /// Total finger opening, m, below which nothing is between the fingers.
         const SHUT: f64 = 1e-3;
+        self.finger_gap() < SHUT && self.finger_contacts() == [0, 0]
+    }
+
+    /// Distance between the fingers' pads, m (the sum of the finger joints' openings).
+    pub(super) fn finger_gap(&self) -> f64 {
         let q = self.data.qpos();
-        let gap: f64 = self.world.ids.finger_qpos.iter().map(|&a| q[a]).sum();
-        gap < SHUT && self.finger_contacts() == [0, 0]
+        self.world.ids.finger_qpos.iter().map(|&a| q[a]).sum()
     }
 
     /// Number of contacts of each finger with the object.
