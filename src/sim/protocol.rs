@@ -2,7 +2,7 @@
 //! rule. Every report embeds the whole struct, so a number can always be traced to its settings.
 //! Changing any value of a preset requires bumping its `version`, and so does a change of the
 //! bundled hand's geometry, which every preset's results depend on (lift, full and thesis v2,
-//! se3dif v3: the rounded fingertips; acronym v3: its softer first touch).
+//! se3dif v3: the rounded fingertips; acronym v4: its softer first touch and 3 Hz shakes).
 
 use serde::{Deserialize, Serialize};
 
@@ -182,14 +182,15 @@ fn grasp_physics() -> Physics {
 fn acronym() -> Protocol {
     Protocol {
         name: "acronym".into(),
-        version: 3,
+        version: 4,
         description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
             .into(),
         // Calibrated with a force motor and viscous fingers closing at F/damping = 0.1 m/s, and
         // contacts that stiffen as they press in (impedance 0.85 at first touch, 0.99 from 1 mm),
-        // as a rubber pad does (Hertz: stiffness ∝ √depth).
+        // as a rubber pad does (Hertz: stiffness ∝ √depth). Shakes at 3 Hz agree as well as at
+        // 2 Hz in two thirds of the steps.
         physics: Physics {
             finger_damping: 200.0,
             finger_drive: FingerDrive::Motor,
@@ -206,14 +207,14 @@ fn acronym() -> Protocol {
                 axis: [0.0, 0.0, 1.0],
                 frame: AxisFrame::Hand,
                 amplitude: 0.005,
-                frequency: 2.0,
+                frequency: 3.0,
                 cycles: 2.0,
             },
             Stage::ShakeRotate {
                 name: "shake_rotate".into(),
                 axis: [1.0, 0.0, 0.0],
                 amplitude: 0.1,
-                frequency: 2.0,
+                frequency: 3.0,
                 cycles: 2.0,
             },
         ],
