@@ -38,12 +38,8 @@ fn box_holds(mass: f64, friction: f64, protocol: &Protocol) -> bool {
     outcome.success
 }
 
-/// The `lift` preset cut after its first hold with gravity on, held one second.
-fn static_lift(grip_force: f64) -> Protocol {
-    static_lift_for(grip_force, 1.0)
-}
-
-fn static_lift_for(grip_force: f64, hold_time: f64) -> Protocol {
+/// The `lift` preset cut after its first hold with gravity on, held `hold_time` seconds.
+fn static_lift(grip_force: f64, hold_time: f64) -> Protocol {
     let mut protocol = Protocol::preset("lift").unwrap();
     let hold = protocol.stages.iter().position(|s| matches!(s, Stage::Hold { .. })).unwrap();
     protocol.stages.truncate(hold + 1);
@@ -53,7 +49,7 @@ fn static_lift_for(grip_force: f64, hold_time: f64) -> Protocol {
 }
 
 fn boundary(friction: f64, grip_force: f64) -> f64 {
-    let protocol = static_lift(grip_force);
+    let protocol = static_lift(grip_force, 1.0);
     let predicted = 2.0 * friction * grip_force / 9.81;
     let (mut lo, mut hi) = (0.5 * predicted, 1.5 * predicted);
     assert!(box_holds(lo, friction, &protocol), "half the limit mass slips");
@@ -76,13 +72,12 @@ fn slip_boundary_matches_coulomb_within_five_percent() {
     }
 }
 
-
 #[test]
 fn a_trial_ends_once_its_object_has_left_the_shut_fingers() {
     // Three times the mass the grip can carry falls out early in the hold, however long it is.
     let (friction, force) = (1.0, 5.0);
     let mass = 3.0 * 2.0 * friction * force / 9.81;
-    let [short, long] = [1.0, 2.0].map(|hold| box_trial(mass, friction, &static_lift_for(force, hold)));
+    let [short, long] = [1.0, 2.0].map(|hold| box_trial(mass, friction, &static_lift(force, hold)));
     for outcome in [&short, &long] {
         let failure = outcome.failure.as_ref().expect("the box falls");
         assert_eq!((failure.stage.as_str(), failure.reason.as_str()), ("hold", "the object left the hand"));
