@@ -11,8 +11,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
-use mjgrasp::inputs::acronym::{AcronymFileContents, MassProperties, read_acronym, write_acronym_h5};
+use mjgrasp::inputs::acronym::{AcronymFileContents, read_acronym, write_acronym_h5};
 use mjgrasp::inputs::dataset::dataset_objects;
 use mjgrasp::pipeline::model::{per_object, pipeline};
 use mjgrasp::report::summary::RunSummary;
@@ -21,9 +22,7 @@ use mjgrasp::report::timings::read_timings;
 const BIN: &str = env!("CARGO_BIN_EXE_mjgrasp");
 
 fn dev_set() -> Option<PathBuf> {
-    let root = std::env::var_os("MJGRASP_ACRONYM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
+    let root = std::env::var_os("MJGRASP_ACRONYM").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
     root.join("grasps").is_dir().then_some(root)
 }
 
@@ -64,8 +63,20 @@ fn eval(dataset: &Path, cache: &Path, out: &Path, threads: &str, objects: &[&Pat
     let _ = std::fs::remove_dir_all(out);
     let extra = extra_flags();
     let mut args = vec![
-        "eval", "--dataset", dataset.to_str().unwrap(), "--protocol", "acronym", "--sample", "100", "--threads", threads,
-        "--cache", cache.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet",
+        "eval",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--protocol",
+        "acronym",
+        "--sample",
+        "100",
+        "--threads",
+        threads,
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
     ];
     args.extend(extra.iter().map(String::as_str));
     args.extend(objects.iter().map(|p| p.to_str().unwrap()));
@@ -154,7 +165,8 @@ fn main() {
         rescaled_copy(h5, &dev, &many, n);
     }
     let mug = many.join("grasps/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
-    let other_mug = dev_objects.iter().find(|p| p.file_name().unwrap().to_str().unwrap().starts_with("Mug_") && !p.ends_with(mug.file_name().unwrap())).unwrap();
+    let other_mug =
+        dev_objects.iter().find(|p| p.file_name().unwrap().to_str().unwrap().starts_with("Mug_") && !p.ends_with(mug.file_name().unwrap())).unwrap();
     let other_mug = many.join(other_mug.strip_prefix(&dev).unwrap());
     println!("\npeak memory (resident, process and children), acronym, 100 grasps per object, 2 threads");
     // Flat means bounded by the workers, not by the objects: two mugs decomposed at once are
@@ -172,7 +184,10 @@ fn main() {
     for (label, cold, warm) in peaks {
         println!(
             "{label:<11} cold {:>4.0} MiB ({:.2}× 2 mugs)   warm {:>4.0} MiB ({:.2}× 2 mugs)",
-            mib(cold), cold as f64 / two_cold as f64, mib(warm), warm as f64 / two_warm as f64
+            mib(cold),
+            cold as f64 / two_cold as f64,
+            mib(warm),
+            warm as f64 / two_warm as f64
         );
     }
 }

@@ -8,17 +8,15 @@ use mjgrasp::geometry::cache::{HullCache, default_cache_dir};
 use mjgrasp::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
 use mjgrasp::inputs::acronym::read_acronym;
 use mjgrasp::object::PreparedObject;
+use mjgrasp::protocol::{PRESETS, Protocol};
 use mjgrasp::scene::gripper::Gripper;
-use mjgrasp::sim::protocol::{PRESETS, Protocol};
 use mjgrasp::sim::trial::run_trial;
 use rayon::prelude::*;
 
 const GRASPS: usize = 200;
 
 fn mug() -> (PathBuf, PathBuf) {
-    let root = std::env::var_os("MJGRASP_ACRONYM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
+    let root = std::env::var_os("MJGRASP_ACRONYM").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
     let h5 = root.join("grasps/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
     if h5.is_file() {
         return (h5, root);
@@ -65,15 +63,7 @@ fn main() {
         let (t2, _, _) = run(&object, &protocol, 2);
         analytics_share.push((name, t1, analytics));
         let n = GRASPS as f64;
-        println!(
-            "{:<9} {:>12.1} {:>12.1} {:>8.2} {:>11.0} {:>11.1}",
-            name,
-            n / t1,
-            n / t2,
-            t1 / t2,
-            steps as f64 / n,
-            1e6 * t1 / steps as f64
-        );
+        println!("{:<9} {:>12.1} {:>12.1} {:>8.2} {:>11.0} {:>11.1}", name, n / t1, n / t2, t1 / t2, steps as f64 / n, 1e6 * t1 / steps as f64);
     }
     // The analytics' share of each grasp's time on one thread, timed inside the trials.
     println!("\n{:<9} {:>16} {:>18} {:>16}", "protocol", "ms/grasp sim", "ms/grasp analytics", "analytics share");

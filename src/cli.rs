@@ -8,8 +8,9 @@ use mjgrasp::batch::DEFAULT_STEP_BUDGET;
 use mjgrasp::geometry::decomposition::{AutoParams, CoacdParams, DecompositionParams, Preprocess, VhacdParams};
 use mjgrasp::inputs::conventions::GraspFormat;
 use mjgrasp::metrics::emd::EmdParams;
+use mjgrasp::protocol::PRESETS;
 use mjgrasp::shard::Shard;
-use mjgrasp::sim::protocol::PRESETS;
+use mjgrasp::spec::{Setting, SettingNames};
 
 #[derive(Parser)]
 #[command(name = "mjgrasp", version, about = "Deterministic MuJoCo evaluator for parallel-jaw grasps on ACRONYM objects")]
@@ -140,9 +141,10 @@ pub struct EvalArgs {
     /// Only these objects: `subset1` or `mugs` (the thesis's subsets) or a class list (Mug,Bowl).
     #[arg(long)]
     pub subset: Option<String>,
-    /// Layout of the --grasps file (a generator's convention).
-    #[arg(long, value_enum, default_value = "acronym")]
-    pub format: GraspFormat,
+    /// Layout of the --grasps file (a generator's convention) [default: from its extension: .yaml
+    /// graspgen, .csv pose-quat, .npy/.npz/.json/.h5 acronym].
+    #[arg(long, value_enum)]
+    pub format: Option<GraspFormat>,
     /// The generator's gripper frame, when not the gripper's own: a named convention (acronym,
     /// graspgen-franka-panda, graspgen-robotiq-2f-85, graspgen-robotiq-2f-140, cgdf) or a JSON file.
     #[arg(long, value_name = "NAME|FILE")]
@@ -174,7 +176,8 @@ pub struct EvalArgs {
 #[derive(clap::Args)]
 pub struct GripperArgs {
     /// franka, robotiq-2f-85, robotiq-2f-140, or a gripper spec (JSON naming a URDF) [default:
-    /// the gripper the grasp file names, else franka].
+    /// the gripper the grasps name; franka for ACRONYM's grasps and the acronym and graspldm
+    /// formats; otherwise required].
     #[arg(long, value_name = "NAME|SPEC")]
     pub gripper: Option<String>,
     /// Evaluate grasps made for another gripper (their file or convention says which) with this one.
@@ -287,14 +290,11 @@ impl DecompositionArgs {
             Backend::Coacd if vhacd_given => Err("--vhacd-* options need --decomposition vhacd or auto".into()),
             Backend::Vhacd => Ok(DecompositionParams::Vhacd(self.vhacd())),
             Backend::Coacd => Ok(DecompositionParams::Coacd(self.coacd())),
-            Backend::Auto => match self.excess_target_mm {
-                Some(t) if !(t.is_finite() && t > 0.0) => Err(format!("--excess-target-mm {t}: must be a positive number of mm")),
-                target => Ok(DecompositionParams::Auto(AutoParams {
-                    target_excess_p95_mm: target.unwrap_or(AutoParams::default().target_excess_p95_mm),
-                    vhacd: self.vhacd(),
-                    coacd: self.coacd(),
-                })),
-            },
+            Backend::Auto => Ok(DecompositionParams::Auto(AutoParams {
+                target_excess_p95_mm: self.excess_target_mm.unwrap_or(AutoParams::default().target_excess_p95_mm),
+                vhacd: self.vhacd(),
+                coacd: self.coacd(),
+            })),
         }
     }
 
@@ -348,8 +348,9 @@ pub struct SceneArgs {
     /// A grasp file for the object (required for a mesh or spec), as `eval --grasps`.
     #[arg(long)]
     pub grasps: Option<PathBuf>,
-    #[arg(long, value_enum, default_value = "acronym")]
-    pub format: GraspFormat,
+    /// Layout of the --grasps file [default: from its extension, as `eval --format`].
+    #[arg(long, value_enum)]
+    pub format: Option<GraspFormat>,
     /// The generator's gripper frame, as `eval --convention`.
     #[arg(long, value_name = "NAME|FILE")]
     pub convention: Option<String>,
@@ -388,6 +389,66 @@ pub struct HullsArgs {
     pub cache: Option<PathBuf>,
     #[command(flatten)]
     pub decomposition: DecompositionArgs,
+}
+
+/// How the command line names the settings of a run specification in its messages.
+pub struct CliNames;
+
+impl CliNames {
+    fn flag(setting: Setting) -> &'static str {
+        match setting {
+            Setting::Objects => "OBJECTS",
+            Setting::Dataset => "--dataset",
+            Setting::Subset => "--subset",
+            Setting::Grasps => "--grasps",
+            Setting::Manifest => "--manifest",
+            Setting::Format => "--format",
+            Setting::Convention => "--convention",
+            Setting::Gripper => "--gripper",
+            Setting::ForceGripper => "--force-gripper",
+            Setting::Protocol => "--protocol-file",
+            Setting::Decomposition => "--decomposition",
+            Setting::Threads => "--threads",
+            Setting::Sample => "--sample",
+            Setting::Density => "--density",
+            Setting::StepBudget => "--step-budget",
+            Setting::Out => "--out",
+        }
+    }
+
+    /// The flag that sets a decomposition key, by the key's last part.
+    fn decomposition_flag(key: &str) -> Option<&'static str> {
+        Some(match key.rsplit('.').next()? {
+            "resolution" => "--vhacd-resolution",
+            "concavity" => "--vhacd-concavity",
+            "max_hulls" => "--max-hulls",
+            "target_excess_p95_mm" => "--excess-target-mm",
+            "threshold" => "--coacd-threshold",
+            "preprocess_resolution" => "--coacd-preprocess-resolution",
+            "sample_resolution" => "--coacd-resolution",
+            "mcts_iterations" => "--coacd-mcts-iterations",
+            "max_hull_vertices" => "--coacd-max-hull-vertices",
+            _ => return None,
+        })
+    }
+}
+
+impl SettingNames for CliNames {
+    fn name(&self, setting: Setting) -> String {
+        Self::flag(setting).into()
+    }
+    fn with_value(&self, setting: Setting, value: &str) -> String {
+        format!("{} {value}", Self::flag(setting))
+    }
+    fn switched_on(&self, setting: Setting) -> String {
+        Self::flag(setting).into()
+    }
+    fn key_with_value(&self, setting: Setting, key: &str, value: &str) -> String {
+        match (setting, Self::decomposition_flag(key)) {
+            (Setting::Decomposition, Some(flag)) => format!("{flag} {value}"),
+            _ => format!("{} ({key} {value})", Self::flag(setting)),
+        }
+    }
 }
 
 pub fn parse_shard(text: &str) -> Result<Shard, String> {

@@ -9,18 +9,22 @@
 pub mod atomic;
 pub mod batch;
 pub mod demo;
+pub mod export;
 pub mod geometry;
 pub mod inputs;
 pub mod merge;
 pub mod metrics;
 pub mod object;
+pub mod outcome;
 pub mod pipeline;
 pub mod prepare;
 pub mod progress;
+pub mod protocol;
 pub mod report;
 pub mod scene;
 pub mod shard;
 pub mod sim;
+pub mod spec;
 
 /// mjgrasp's version, recorded in every report.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -1,4 +1,6 @@
-//! The `mjgrasp` command line: a thin layer over the library (options in `cli.rs`).
+//! The `mjgrasp` command line: a thin layer over the library (options in `cli.rs`). Exit status:
+//! 0 when everything asked for was done, 1 when some objects failed (the others' results are
+//! kept), 2 when nothing was done or the command itself was wrong.
 
 mod cli;
 
@@ -8,17 +10,17 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 
-use mjgrasp::batch::{EvalOptions, evaluate};
+use mjgrasp::batch::evaluate;
 use mjgrasp::geometry::cache::{HullCache, default_cache_dir};
 use mjgrasp::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
-use mjgrasp::inputs::dataset::dataset_objects;
-use mjgrasp::inputs::manifest::{GraspSets, Subset, read_manifest};
+use mjgrasp::inputs::manifest::GraspSets;
+use mjgrasp::outcome::Outcome;
+use mjgrasp::protocol::Protocol;
 use mjgrasp::report::paper::{ModelRow, ModelRun, write_tables};
 use mjgrasp::report::plots::{PlotData, write_plots};
-use mjgrasp::scene::gripper::Gripper;
-use mjgrasp::sim::protocol::Protocol;
+use mjgrasp::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
 
-use cli::{Cli, Command, DecompositionArgs, EvalArgs, HullsArgs, PrepareArgs, default_threads};
+use cli::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HullsArgs, PrepareArgs, default_threads};
 
 /// Writes to stdout; a closed pipe (`mjgrasp … | head`) ends the program quietly instead of panicking.
 fn write_stdout(args: std::fmt::Arguments) {
@@ -61,97 +63,62 @@ fn protocol(name: &str) -> Result<Protocol> {
     Protocol::preset(name).ok_or_else(|| anyhow!("unknown protocol {name}"))
 }
 
-fn eval(args: EvalArgs) -> Result<()> {
-    let named: Vec<PathBuf> = args.objects.iter().chain(&args.mesh).cloned().collect();
-    let (root, mut objects) = objects_of(args.dataset.clone(), named)?;
-    if let Some(subset) = &args.subset {
-        objects = Subset::parse(subset).select(&objects);
-        if objects.is_empty() {
-            anyhow::bail!("--subset {subset}: no object of {} belongs to it", root.display());
-        }
-    }
-    let chosen = match &args.protocol_file {
-        Some(file) => Protocol::from_file(file)?,
-        None => protocol(&args.protocol)?,
-    };
-    let base = EvalOptions {
-        dataset_root: root,
-        objects: objects.clone(),
+fn eval(args: EvalArgs) -> Result<Outcome> {
+    let spec = RunSpec {
+        dataset: args.dataset,
+        objects: args.objects.into_iter().chain(args.mesh).collect(),
+        subset: args.subset,
         density: args.density,
-        grasp_sets: None,
-        protocol: chosen.clone(),
-        gripper: Gripper::default(),
-        threads: args.threads.max(1),
+        grasps: args.grasps,
+        manifest: args.manifest,
+        format: args.format,
+        convention: args.convention,
+        gripper: args.gripper.gripper,
+        force_gripper: args.gripper.force_gripper,
+        protocol: args.protocol_file.map_or(ProtocolSource::Preset(args.protocol), ProtocolSource::File),
+        decomposition: decomposition(&args.decomposition)?,
+        threads: Some(args.threads),
         seed: args.seed,
         sample: args.sample,
         emd: args.emd.params(),
         shard: args.shard,
         step_budget: args.step_budget,
-        out_dir: args.out.clone(),
-        cache_dir: args.cache.clone().or_else(default_cache_dir),
-        decomposition: decomposition(&args.decomposition)?,
+        cache: args.cache,
         isolation: isolation()?,
         quiet: args.quiet,
-        observer: None,
+        ..RunSpec::new(args.out)
     };
-    // One run per model: each into its own folder, over the objects it has grasps for.
-    let mut runs: Vec<EvalOptions> = match (&args.grasps, &args.manifest) {
-        (Some(file), _) => {
-            let [object] = objects.as_slice() else { anyhow::bail!("--grasps evaluates one object: name exactly one object file") };
-            let sets = GraspSets::for_object(object, file.clone(), args.format, args.convention.as_deref())?;
-            vec![EvalOptions { grasp_sets: Some(sets), ..base }]
-        }
-        (None, Some(manifest)) => base
-            .for_models(read_manifest(manifest)?, args.subset.is_none())
-            .with_context(|| format!("manifest {}", manifest.display()))?,
-        (None, None) => vec![base],
-    };
-    for options in &mut runs {
-        let made_for = options.grasp_sets.as_ref().map(GraspSets::made_for).transpose()?.flatten();
-        options.gripper = Gripper::choose(args.gripper.gripper.as_deref(), made_for.as_ref(), args.gripper.force_gripper)?;
-        options.protocol = chosen.clone().for_gripper(&options.gripper);
-    }
-    for options in &runs {
-        let summary = evaluate(options)?;
+    let mut outcome: Option<Outcome> = None;
+    for options in spec.runs()? {
+        let summary = evaluate(&options)?;
         out!("{}", summary.human());
         outln!("results: {}", options.out_dir.display());
+        outcome = Some(outcome.map_or(summary.outcome(), |o| o.and(summary.outcome())));
     }
-    Ok(())
+    Ok(outcome.unwrap_or(Outcome::Nothing))
 }
 
-/// The dataset root and the objects: those named (an ACRONYM file's mesh is resolved against
-/// `--dataset`, else the folder its h5 sits in), else every object of `--dataset`.
-fn objects_of(dataset: Option<PathBuf>, named: Vec<PathBuf>) -> Result<(PathBuf, Vec<PathBuf>)> {
-    let first_h5 = named.iter().find(|o| o.extension().is_some_and(|e| e == "h5")).map(PathBuf::as_path);
-    match dataset_root(dataset, first_h5) {
-        Ok(root) if named.is_empty() => Ok((root.clone(), dataset_objects(&root)?)),
-        Ok(root) => Ok((root, named)),
-        Err(_) if !named.is_empty() => Ok((PathBuf::from("."), named)),
-        Err(e) => Err(e),
-    }
-}
-
-/// `--dataset`, else the dataset an h5 sits in (`ROOT/grasps/X.h5`).
-fn dataset_root(dataset: Option<PathBuf>, h5: Option<&std::path::Path>) -> Result<PathBuf> {
-    match (dataset, h5) {
-        (Some(root), _) => Ok(root),
-        (None, Some(h5)) => h5.parent().and_then(|p| p.parent()).map(PathBuf::from).with_context(|| format!("{}: cannot infer --dataset", h5.display())),
-        (None, None) => anyhow::bail!("name the objects or the --dataset they are in"),
-    }
-}
-
-fn prepare(args: PrepareArgs) -> Result<()> {
+fn prepare(args: PrepareArgs) -> Result<Outcome> {
     use mjgrasp::prepare::{PrepareOptions, prepare};
-    let (root, objects) = objects_of(args.dataset.clone(), args.objects.clone())?;
+    let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
     let dir = args.cache.or_else(default_cache_dir).context("no cache folder: pass --cache DIR (or set MJGRASP_CACHE)")?;
     let options = PrepareOptions {
         dataset_root: root,
         objects: mjgrasp::shard::select(args.shard, &objects),
-        threads: args.threads.max(1),
+        threads: mjgrasp::spec::threads(Some(args.threads))?,
         density: mjgrasp::geometry::mass::ACRONYM_DENSITY,
         decomposer: decomposer(&args.decomposition, Some(dir.clone()))?,
     };
-    outln!("{:<64} {:>8} {:>5} {:>9} {:>27} {:>27} {:>8}", "object", "seconds", "parts", "vol.ratio", "excess mm p50/p95/max >1mm", "missing mm p50/p95/max >1mm", "parts");
+    outln!(
+        "{:<64} {:>8} {:>5} {:>9} {:>27} {:>27} {:>8}",
+        "object",
+        "seconds",
+        "parts",
+        "vol.ratio",
+        "excess mm p50/p95/max >1mm",
+        "missing mm p50/p95/max >1mm",
+        "parts"
+    );
     let figures = |d: &mjgrasp::geometry::surface_error::Distances| format!("{:.2}/{:.2}/{:.1} {:.0}%", d.p50_mm, d.p95_mm, d.max_mm, 100.0 * d.beyond_1mm);
     let totals = prepare(&options, |result| match result {
         Ok(r) => {
@@ -179,26 +146,36 @@ fn prepare(args: PrepareArgs) -> Result<()> {
         totals.object_seconds / totals.wall_seconds.max(1e-9),
         dir.display()
     );
-    Ok(())
+    Ok(Outcome::of(totals.objects, totals.failed))
 }
 
-fn hulls(args: HullsArgs) -> Result<()> {
+fn hulls(args: HullsArgs) -> Result<Outcome> {
+    let decomposer = decomposer(&args.decomposition, args.cache)?;
+    let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
+    let mut failed = 0;
+    for file in &objects {
+        if let Err(e) = write_hulls(file, &root, &decomposer, &args.out) {
+            eprintln!("mjgrasp: error: {e:#}");
+            failed += 1;
+        }
+    }
+    Ok(Outcome::of(objects.len(), failed))
+}
+
+/// One object's parts as OBJ files with their index, into `out/<object>/`.
+fn write_hulls(file: &std::path::Path, root: &std::path::Path, decomposer: &Decomposer, out: &std::path::Path) -> Result<()> {
     use mjgrasp::geometry::decomposition::{Parts, hull_files};
     use mjgrasp::inputs::object::ObjectSource;
-    let decomposer = decomposer(&args.decomposition, args.cache)?;
-    let (root, objects) = objects_of(args.dataset.clone(), args.objects.clone())?;
-    for file in &objects {
-        let source = ObjectSource::read(file, &root, mjgrasp::geometry::mass::ACRONYM_DENSITY)?;
-        let object = mjgrasp::object::PreparedObject::load(source, &decomposer)?;
-        let error = object.geometry.surface_error.context("parts without a surface error")?;
-        let dir = args.out.join(&object.source.name);
-        hull_files::write_parts(&dir, &object.source.name, &decomposer.params, &Parts { hulls: object.hulls, error })?;
-        outln!("{}: {} parts, excess p95 {:.2} mm, missing p95 {:.2} mm", dir.display(), object.geometry.hull_count, error.excess.p95_mm, error.missing.p95_mm);
-    }
+    let source = ObjectSource::read(file, root, mjgrasp::geometry::mass::ACRONYM_DENSITY)?;
+    let object = mjgrasp::object::PreparedObject::load(source, decomposer)?;
+    let error = object.geometry.surface_error.context("parts without a surface error")?;
+    let dir = out.join(&object.source.name);
+    hull_files::write_parts(&dir, &object.source.name, &decomposer.params, &Parts { hulls: object.hulls, error })?;
+    outln!("{}: {} parts, excess p95 {:.2} mm, missing p95 {:.2} mm", dir.display(), object.geometry.hull_count, error.excess.p95_mm, error.missing.p95_mm);
     Ok(())
 }
 
-fn schedule(run: &std::path::Path, workers: &[usize], count: Option<usize>) -> Result<()> {
+fn schedule(run: &std::path::Path, workers: &[usize], count: Option<usize>) -> Result<Outcome> {
     use mjgrasp::pipeline::model::{per_object, pipeline, repeat};
     let measured = mjgrasp::report::timings::read_timings(&run.join(mjgrasp::report::timings::TIMINGS_FILE))?;
     if measured.is_empty() {
@@ -221,10 +198,12 @@ fn schedule(run: &std::path::Path, workers: &[usize], count: Option<usize>) -> R
         let (new, old) = (pipeline(&objects, n), per_object(&objects, n));
         outln!("{n:>8} {:>12.1} s {:>12.3} {:>14.1} s {:>12.3}", new.wall_seconds, new.utilisation, old.wall_seconds, old.utilisation);
     }
-    Ok(())
+    Ok(Outcome::Complete)
 }
 
-fn report(models: Vec<String>, runs: Option<PathBuf>, out: &std::path::Path) -> Result<()> {
+/// The tables and plots of the model runs that evaluated something; runs that evaluated nothing
+/// are named and left out, never shown as 0 %.
+fn report(models: Vec<String>, runs: Option<PathBuf>, out: &std::path::Path) -> Result<Outcome> {
     let mut list: Vec<ModelRun> = models.iter().map(|m| ModelRun::parse(m)).collect();
     if let Some(dir) = runs {
         list.extend(ModelRun::discover(&dir)?);
@@ -232,9 +211,18 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &std::path::Path) -> 
     if list.is_empty() {
         anyhow::bail!("report needs model runs: name=folder arguments or --runs DIR");
     }
+    let given = list.len();
+    let summaries = list.iter().map(|run| run.summary()).collect::<Result<Vec<_>>>()?;
+    let (kept, empty): (Vec<_>, Vec<_>) = list.into_iter().zip(summaries).partition(|(_, s)| !s.objects.is_empty());
+    for (run, summary) in &empty {
+        eprintln!("mjgrasp: warning: model {}: nothing evaluated ({} objects failed): left out of the report", run.name, summary.errors.len());
+    }
+    if kept.is_empty() {
+        anyhow::bail!("no model run evaluated any object: nothing to report");
+    }
+    let (list, summaries): (Vec<ModelRun>, Vec<_>) = kept.into_iter().unzip();
     let rows = list.iter().map(ModelRow::of).collect::<Result<Vec<_>>>()?;
     out!("{}", write_tables(&rows, out)?);
-    let summaries = list.iter().map(|run| run.summary()).collect::<Result<Vec<_>>>()?;
     let geometry = mjgrasp::report::geometry::write_geometry_tables(&summaries, out)?;
     let plots = write_plots(&PlotData::read(&list, rows)?, out)?;
     outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
@@ -244,51 +232,55 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &std::path::Path) -> 
     for p in geometry {
         outln!("geometry: {}", p.display());
     }
-    Ok(())
+    Ok(Outcome::of(given, empty.len()))
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn scene(args: cli::SceneArgs) -> Result<Outcome> {
+    use mjgrasp::export::{SceneRequest, export_scene};
+    let (dataset, _) = resolve_objects(args.dataset, vec![args.object.clone()])?;
+    let grasps = match &args.grasps {
+        Some(file) => Some(GraspSets::for_object(&args.object, file.clone(), grasp_format(file, args.format)?, args.convention.as_deref())?),
+        None => None,
+    };
+    let hand = choose_gripper(args.gripper.as_deref(), grasps.as_ref(), true)?.gripper;
+    let request = SceneRequest { object: &args.object, dataset: &dataset, grasps: grasps.as_ref(), grasp: args.grasp };
+    let protocol = hand.runs(protocol(&args.protocol)?);
+    let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache)?)?;
+    outln!("{}", written.display());
+    Ok(Outcome::Complete)
+}
+
+fn demo(out: &std::path::Path, grasps: usize, seed: u64, models: bool) -> Result<Outcome> {
+    if models {
+        let manifest = mjgrasp::demo::models::write_demo_models(out, grasps, seed, default_threads(), default_cache_dir())?;
+        outln!("{}", manifest.display());
+        return Ok(Outcome::Complete);
+    }
+    for h5 in mjgrasp::demo::write_demo_dataset(out, grasps, seed)? {
+        outln!("{}", h5.display());
+    }
+    let (spec, yaml) = mjgrasp::demo::write_mesh_only_object(out, grasps, seed)?;
+    outln!("{}\n{}", spec.display(), yaml.display());
+    Ok(Outcome::Complete)
+}
+
+fn run(cli: Cli) -> Result<Outcome> {
     match cli.command {
         Command::Eval(args) => eval(args),
         Command::Prepare(args) => prepare(args),
         Command::Hulls(args) => hulls(args),
-        Command::DecomposeWorker { request, response } => mjgrasp::geometry::decomposition::child::serve(&request, &response),
+        Command::DecomposeWorker { request, response } => {
+            mjgrasp::geometry::decomposition::child::serve(&request, &response)?;
+            Ok(Outcome::Complete)
+        }
         Command::Schedule { run, workers, objects } => schedule(&run, &workers, objects),
-        Command::Scene(args) => {
-            use mjgrasp::scene::export::{SceneRequest, export_scene};
-            let (dataset, _) = objects_of(args.dataset, vec![args.object.clone()])?;
-            let grasps = args.grasps.as_ref().map(|file| GraspSets::for_object(&args.object, file.clone(), args.format, args.convention.as_deref())).transpose()?;
-            let made_for = grasps.as_ref().map(GraspSets::made_for).transpose()?.flatten();
-            let hand = Gripper::choose(args.gripper.as_deref(), made_for.as_ref(), true)?;
-            let request = SceneRequest { object: &args.object, dataset: &dataset, grasps: grasps.as_ref(), grasp: args.grasp };
-            let written = export_scene(
-                &request,
-                &protocol(&args.protocol)?.for_gripper(&hand),
-                &hand,
-                &args.out,
-                &decomposer(&args.decomposition, args.cache)?,
-            )?;
-            outln!("{}", written.display());
-            Ok(())
-        }
-        Command::Demo { out, grasps, seed, models } => {
-            if models {
-                let manifest = mjgrasp::demo::models::write_demo_models(&out, grasps, seed, &protocol("lift")?, default_threads(), default_cache_dir())?;
-                outln!("{}", manifest.display());
-                return Ok(());
-            }
-            for h5 in mjgrasp::demo::write_demo_dataset(&out, grasps, seed)? {
-                outln!("{}", h5.display());
-            }
-            let (spec, yaml) = mjgrasp::demo::write_mesh_only_object(&out, grasps, seed)?;
-            outln!("{}\n{}", spec.display(), yaml.display());
-            Ok(())
-        }
+        Command::Scene(args) => scene(args),
+        Command::Demo { out, grasps, seed, models } => demo(&out, grasps, seed, models),
         Command::Merge { shards, out } => {
             let summary = mjgrasp::merge::merge(&shards, &out)?;
             out!("{}", summary.human());
             outln!("results: {}", out.display());
-            Ok(())
+            Ok(summary.outcome())
         }
         Command::Report { models, runs, out } => report(models, runs, &out),
         Command::Compare { a, b, json, list } => {
@@ -297,21 +289,36 @@ fn run(cli: Cli) -> Result<()> {
             if let Some(path) = json {
                 std::fs::write(&path, serde_json::to_vec_pretty(&comparison)?).with_context(|| format!("{}: cannot write", path.display()))?;
             }
-            Ok(())
+            Ok(if comparison.matched == 0 { Outcome::Nothing } else { Outcome::Complete })
         }
         Command::Protocol { name } => {
             outln!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);
-            Ok(())
+            Ok(Outcome::Complete)
         }
+    }
+}
+
+/// An error in the command line's words: a run specification's names the flags.
+fn describe(error: &anyhow::Error) -> String {
+    match error.downcast_ref::<SpecError>() {
+        Some(spec) => spec.message(&CliNames),
+        None => format!("{error:#}"),
     }
 }
 
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(outcome) => {
+            match outcome {
+                Outcome::Complete => {}
+                Outcome::Partial => eprintln!("mjgrasp: some of the work failed (said above); the rest is written"),
+                Outcome::Nothing => eprintln!("mjgrasp: error: nothing was evaluated"),
+            }
+            ExitCode::from(outcome.exit_code())
+        }
         Err(e) => {
-            eprintln!("mjgrasp: error: {e:#}");
-            ExitCode::FAILURE
+            eprintln!("mjgrasp: error: {}", describe(&e));
+            ExitCode::from(Outcome::Nothing.exit_code())
         }
     }
 }

@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use crate::report::timings::RunTiming;
-use crate::report::{RESULTS_FILE, SUMMARY_FILE};
 use crate::report::jsonl::RecordWriter;
 use crate::report::record::GraspRecord;
 use crate::report::summary::{RunSummary, TallyCounter};
+use crate::report::timings::RunTiming;
+use crate::report::{RESULTS_FILE, SUMMARY_FILE};
 
 /// One shard's output: its summary and its records, read in order.
 struct ShardOutput {
@@ -66,9 +66,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunSummary> {
                 errors.push(error.clone());
                 continue;
             }
-            let summary = shard.summary.objects.iter().find(|o| o.object == name).cloned().with_context(|| {
-                format!("{}: {name} is neither evaluated nor failed in its summary", shard.dir.display())
-            })?;
+            let summary = shard
+                .summary
+                .objects
+                .iter()
+                .find(|o| o.object == name)
+                .cloned()
+                .with_context(|| format!("{}: {name} is neither evaluated nor failed in its summary", shard.dir.display()))?;
             for (line, record) in shard.take_object(&name)? {
                 writer.write_line(&line)?;
                 total.add(&record);
@@ -79,15 +83,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunSummary> {
     writer.flush()?;
     let first = &shards[0].summary;
     let timings: Vec<RunTiming> = shards.iter().filter_map(|s| s.summary.timing).collect();
-    let merged = RunSummary {
-        shard: None,
-        inputs,
-        objects,
-        errors,
-        total: total.tally(),
-        timing: RunTiming::combined(&timings),
-        ..first.clone()
-    };
+    let merged = RunSummary { shard: None, inputs, objects, errors, total: total.tally(), timing: RunTiming::combined(&timings), ..first.clone() };
     merged.write(&out.join(SUMMARY_FILE))?;
     Ok(merged)
 }

@@ -6,15 +6,15 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::{Decomposer, Decomposition};
+use crate::geometry::mass::MassProperties;
 use crate::geometry::mass::{mesh_mass_properties, winding_mass_properties};
+use crate::geometry::mesh::TriMesh;
 use crate::geometry::pose::Pose;
 use crate::geometry::surface_error::SurfaceError;
-use crate::inputs::acronym::MassProperties;
-use crate::inputs::mesh::TriMesh;
 use crate::inputs::object::ObjectSource;
+use crate::protocol::Protocol;
 use crate::scene::gripper::Gripper;
 use crate::scene::{ObjectModel, scene_xml};
-use crate::sim::protocol::Protocol;
 use crate::sim::world::World;
 
 pub struct PreparedObject {
@@ -56,6 +56,12 @@ pub struct GeometryStats {
     pub hull_volume_ratio: f64,
     #[serde(default)]
     pub mass_source: MassOrigin,
+    /// The object's mass, kg (absent before 0.3).
+    #[serde(default)]
+    pub mass_kg: Option<f64>,
+    /// Its bounding box in the simulation frame, m (absent before 0.3).
+    #[serde(default)]
+    pub extents_m: Option<[f64; 3]>,
     /// The backend that made the parts (`auto` chooses per object): vhacd, coacd or given.
     #[serde(default)]
     pub parts_from: String,
@@ -66,15 +72,14 @@ pub struct GeometryStats {
 
 impl PreparedObject {
     pub fn load(source: ObjectSource, decomposer: &Decomposer) -> Result<Self> {
-        let mut mesh = TriMesh::load(&source.mesh_path, source.scale)
-            .with_context(|| format!("object {} (from {})", source.name, source.file.display()))?;
+        let mut mesh = TriMesh::load(&source.mesh_path, source.scale).with_context(|| format!("object {} (from {})", source.name, source.file.display()))?;
         for v in &mut mesh.vertices {
             *v = (source.up * nalgebra::Vector3::from(*v)).into();
         }
+        let extents_m = holdable_extents(&mesh, &source)?;
         let (mesh_volume, mass, mass_source) = mass_properties(&source, &mesh)?;
         let started = Instant::now();
-        let decomposed =
-            decomposer.parts(&mesh, &source.name).with_context(|| format!("{}: convex decomposition failed", source.mesh_path.display()))?;
+        let decomposed = decomposer.parts(&mesh, &source.name).with_context(|| format!("{}: convex decomposition failed", source.mesh_path.display()))?;
         let (parts, decomposition_cached) = (decomposed.parts, decomposed.cached);
         let hulls = parts.hulls;
         let timings = LoadTimings { decomposition_seconds: started.elapsed().as_secs_f64(), decomposition_cached };
@@ -83,6 +88,8 @@ impl PreparedObject {
             mesh_volume,
             hull_volume_ratio: hulls.hull_volume() / mesh_volume,
             mass_source,
+            mass_kg: Some(mass.mass),
+            extents_m: Some(extents_m),
             parts_from: decomposed.backend.into(),
             surface_error: Some(parts.error),
         };
@@ -107,16 +114,42 @@ impl PreparedObject {
     }
 }
 
+/// The largest side an object may have, m: ten times the widest bundled stroke and more. A mesh
+/// beyond it is almost always in other units (a 100 mm cube written as 100 units is 100 m).
+pub const MAX_EXTENT: f64 = 5.0;
+
+/// The bounding box's sides, refused when no hand could hold an object that large, with the
+/// likely cause.
+fn holdable_extents(mesh: &TriMesh, source: &ObjectSource) -> Result<[f64; 3]> {
+    let (lo, hi) = mesh.bounds();
+    let extents = [0, 1, 2].map(|i| hi[i] - lo[i]);
+    let largest = extents.iter().copied().fold(0.0, f64::max);
+    if largest > MAX_EXTENT {
+        let hint = if largest > 50.0 {
+            "is the mesh in millimetres? give the object a scale of 0.001"
+        } else {
+            "is the mesh in centimetres or inches? give the object a scale of 0.01 or 0.0254"
+        };
+        anyhow::bail!(
+            "{}: the object measures {:.3} × {:.3} × {:.3} m at scale {}, larger than any hand holds (at most {MAX_EXTENT} m): {hint} \
+             (an object spec's \"scale\")",
+            source.mesh_path.display(),
+            extents[0],
+            extents[1],
+            extents[2],
+            source.scale
+        );
+    }
+    Ok(extents)
+}
+
 /// The mesh's volume and the object's mass properties: what the file gives, the rest from the
 /// mesh — by signed tetrahedra when it is closed; over its winding number, with a warning, when not.
 fn mass_properties(source: &ObjectSource, mesh: &TriMesh) -> Result<(f64, MassProperties, MassOrigin)> {
     let degenerate = || format!("{}: degenerate mesh", source.mesh_path.display());
     let watertight = mesh.is_watertight();
-    let (volume, unit) = if watertight {
-        mesh_mass_properties(mesh, 1.0).with_context(degenerate)?
-    } else {
-        winding_mass_properties(mesh, 1.0).with_context(degenerate)?
-    };
+    let (volume, unit) =
+        if watertight { mesh_mass_properties(mesh, 1.0).with_context(degenerate)? } else { winding_mass_properties(mesh, 1.0).with_context(degenerate)? };
     if let Some(given) = source.mass.complete() {
         return Ok((volume, given, MassOrigin::File));
     }
@@ -130,10 +163,7 @@ fn mass_properties(source: &ObjectSource, mesh: &TriMesh) -> Result<(f64, MassPr
         );
     }
     let density = source.mass.mass.map_or_else(|| source.mass.density.expect("a density when no mass"), |m| m / volume);
-    let mass = MassProperties {
-        mass: density * volume,
-        com: source.mass.com.unwrap_or(unit.com),
-        inertia: source.mass.inertia.unwrap_or(unit.inertia * density),
-    };
+    let mass =
+        MassProperties { mass: density * volume, com: source.mass.com.unwrap_or(unit.com), inertia: source.mass.inertia.unwrap_or(unit.inertia * density) };
     Ok((volume, mass, if watertight { MassOrigin::Mesh } else { MassOrigin::WindingNumber }))
 }

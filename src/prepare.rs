@@ -8,8 +8,8 @@ use std::time::Instant;
 use anyhow::Result;
 
 use crate::geometry::decomposition::Decomposer;
-use crate::inputs::object::ObjectSource;
 use crate::inputs::dataset::object_stem;
+use crate::inputs::object::ObjectSource;
 use crate::object::{GeometryStats, PreparedObject};
 use crate::pipeline::{Job, Prepared, Sink};
 

@@ -38,9 +38,8 @@ impl Progress {
             (false, false) => Mode::Log,
         };
         let bar = (mode == Mode::Bar).then(|| {
-            let style = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} grasps {per_sec} ETA {eta}")
-                .expect("valid template")
-                .progress_chars("=> ");
+            let style =
+                ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} grasps {per_sec} ETA {eta}").expect("valid template").progress_chars("=> ");
             ProgressBar::new(0).with_style(style)
         });
         let now = Instant::now();
@@ -86,10 +85,7 @@ impl Progress {
             // Objects not yet prepared count at the mean size of those that are.
             let expected = self.grasps as f64 * self.objects as f64 / self.prepared.max(1) as f64;
             let eta = (expected - self.done as f64).max(0.0) / rate.max(1e-9);
-            eprintln!(
-                "{}/{} objects written, {} grasps simulated, {rate:.1} grasps/s, ETA {eta:.0} s",
-                self.written, self.objects, self.done
-            );
+            eprintln!("{}/{} objects written, {} grasps simulated, {rate:.1} grasps/s, ETA {eta:.0} s", self.written, self.objects, self.done);
         }
     }
 

@@ -13,8 +13,17 @@ fn run(protocol: &str, sample: &str) -> Option<(serde_json::Value, Vec<serde_jso
     let out = tempfile::tempdir().unwrap();
     let h5 = root.join("grasps").join(format!("{MUG}.h5"));
     let result = mjgrasp(&[
-        "eval", "--dataset", root.to_str().unwrap(), "--protocol", protocol, "--sample", sample,
-        "--out", out.path().to_str().unwrap(), "--quiet", h5.to_str().unwrap(),
+        "eval",
+        "--dataset",
+        root.to_str().unwrap(),
+        "--protocol",
+        protocol,
+        "--sample",
+        sample,
+        "--out",
+        out.path().to_str().unwrap(),
+        "--quiet",
+        h5.to_str().unwrap(),
     ]);
     assert!(result.status.success(), "{}", stderr(&result));
     let summary = serde_json::from_slice(&std::fs::read(out.path().join("summary.json")).unwrap()).unwrap();
@@ -28,10 +37,7 @@ fn acronym_protocol_agrees_with_flex_labels_on_the_mug() {
     assert!(records.iter().all(|r| r["label"].is_boolean()), "labels missing from records");
     let agreement = &summary["objects"][0]["agreement"];
     let confusion = &agreement["confusion"];
-    let total: u64 = ["true_positive", "false_positive", "true_negative", "false_negative"]
-        .iter()
-        .map(|k| confusion[k].as_u64().unwrap())
-        .sum();
+    let total: u64 = ["true_positive", "false_positive", "true_negative", "false_negative"].iter().map(|k| confusion[k].as_u64().unwrap()).sum();
     assert_eq!(total, 60);
     let balanced = agreement["balanced_accuracy"].as_f64().unwrap();
     eprintln!("mug, 60 grasps: balanced accuracy {balanced:.3}");
@@ -93,10 +99,8 @@ fn closing_rotation_follows_flex_closing_motion() {
     let h5 = acronym_root().unwrap().join("grasps").join(format!("{MUG}.h5"));
     let file = hdf5_pure::File::open(&h5).unwrap();
     let flex = file.dataset("grasps/qualities/flex/object_motion_during_closing_angular").unwrap().read_f64().unwrap();
-    let pairs: Vec<(f64, f64)> = records
-        .iter()
-        .filter_map(|r| Some((r["measurements"]["closing_rotation"].as_f64()?, flex[r["grasp_index"].as_u64()? as usize])))
-        .collect();
+    let pairs: Vec<(f64, f64)> =
+        records.iter().filter_map(|r| Some((r["measurements"]["closing_rotation"].as_f64()?, flex[r["grasp_index"].as_u64()? as usize]))).collect();
     assert!(pairs.len() > 50, "closing rotation missing: {} of 60 records have it", pairs.len());
     let r = pearson(&pairs);
     eprintln!("mug, 60 grasps: closing rotation vs FleX's, r = {r:.2}");

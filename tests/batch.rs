@@ -11,8 +11,18 @@ fn eval(dataset: &std::path::Path, out: &std::path::Path, threads: &str, extra: 
 
 fn eval_protocol(protocol: &str, dataset: &std::path::Path, out: &std::path::Path, threads: &str, extra: &[&str]) {
     let mut args = vec![
-        "eval", "--dataset", dataset.to_str().unwrap(), "--protocol", protocol, "--threads", threads,
-        "--seed", "7", "--out", out.to_str().unwrap(), "--quiet",
+        "eval",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--protocol",
+        protocol,
+        "--threads",
+        threads,
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
     ];
     args.extend_from_slice(extra);
     let run = mjgrasp(&args);
@@ -152,9 +162,16 @@ fn records_are_the_same_cold_and_warm_and_timings_are_kept_apart() {
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     let rows = read_jsonl(&warm.join("timings.jsonl"));
-    let measured: f64 = rows.iter().map(|r| if r["kind"] == "grasp" { r["seconds"].as_f64().unwrap() } else {
-        ["read_seconds", "decomposition_seconds", "compile_seconds"].iter().map(|k| r[k].as_f64().unwrap()).sum()
-    }).sum();
+    let measured: f64 = rows
+        .iter()
+        .map(|r| {
+            if r["kind"] == "grasp" {
+                r["seconds"].as_f64().unwrap()
+            } else {
+                ["read_seconds", "decomposition_seconds", "compile_seconds"].iter().map(|k| r[k].as_f64().unwrap()).sum()
+            }
+        })
+        .sum();
     let one = text.lines().find(|l| l.trim_start().starts_with("1 ")).unwrap_or_else(|| panic!("{text}"));
     let wall: f64 = one.split_whitespace().nth(1).unwrap().parse().unwrap();
     assert!((wall - measured).abs() < 0.051, "1 worker: {wall} s predicted, {measured} s measured\n{text}");

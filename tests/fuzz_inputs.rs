@@ -13,7 +13,7 @@ use mjgrasp::inputs::grasp_file::{read_grasp_file, read_grasp_file_as, write_npy
 
 /// The Franka hand's fingertip depth (GraspNet rows are placed by it).
 const FRANKA_TIP: f64 = 0.1122;
-use mjgrasp::inputs::mesh::TriMesh;
+use mjgrasp::geometry::mesh::TriMesh;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -97,7 +97,8 @@ fn acronym_h5_reader_never_panics() {
 #[test]
 fn grasp_file_readers_never_panic() {
     let dir = tempfile::tempdir().unwrap();
-    let poses: Vec<_> = (0..6).map(|i| mjgrasp::geometry::pose::Pose::new(nalgebra::Vector3::new(0.01 * i as f64, 0.0, 0.1), nalgebra::Vector3::new(0.1, 0.2, 0.3))).collect();
+    let poses: Vec<_> =
+        (0..6).map(|i| mjgrasp::geometry::pose::Pose::new(nalgebra::Vector3::new(0.01 * i as f64, 0.0, 0.1), nalgebra::Vector3::new(0.1, 0.2, 0.3))).collect();
     let npy = dir.path().join("valid.npy");
     write_npy(&npy, &poses).unwrap();
     let npy_bytes = std::fs::read(&npy).unwrap();
@@ -124,12 +125,21 @@ fn grasp_file_readers_never_panic() {
     let mut yaml = String::from("format: isaac_grasp\ngrasps:\n");
     for (i, p) in poses.iter().enumerate() {
         let (t, q) = (p.translation.vector, p.rotation.into_inner());
-        yaml.push_str(&format!("  g{i}:\n    confidence: 0.5\n    position: [{}, {}, {}]\n    orientation: {{w: {}, xyz: [{}, {}, {}]}}\n", t.x, t.y, t.z, q.w, q.i, q.j, q.k));
+        yaml.push_str(&format!(
+            "  g{i}:\n    confidence: 0.5\n    position: [{}, {}, {}]\n    orientation: {{w: {}, xyz: [{}, {}, {}]}}\n",
+            t.x, t.y, t.z, q.w, q.i, q.j, q.k
+        ));
     }
     std::fs::write(dir.path().join("valid.yaml"), &yaml).unwrap();
     assert!(read_grasp_file_as(&dir.path().join("valid.yaml"), GraspFormat::Graspgen, FRANKA_TIP).is_ok(), "the YAML seed must be valid");
     fuzz(yaml.as_bytes(), dir.path(), "fuzz.yaml", 8, |p| read_grasp_file_as(p, GraspFormat::Graspgen, FRANKA_TIP).is_ok());
-    let csv: String = poses.iter().map(|p| { let (t, q) = (p.translation.vector, p.rotation.into_inner()); format!("{},{},{},{},{},{},{}\n", t.x, t.y, t.z, q.w, q.i, q.j, q.k) }).collect();
+    let csv: String = poses
+        .iter()
+        .map(|p| {
+            let (t, q) = (p.translation.vector, p.rotation.into_inner());
+            format!("{},{},{},{},{},{},{}\n", t.x, t.y, t.z, q.w, q.i, q.j, q.k)
+        })
+        .collect();
     fuzz(csv.as_bytes(), dir.path(), "fuzz.csv", 9, |p| read_grasp_file_as(p, GraspFormat::PoseQuat, FRANKA_TIP).is_ok());
 }
 

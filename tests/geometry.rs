@@ -10,10 +10,15 @@ use std::process::Command;
 use common::{demo_dataset, mjgrasp, read_jsonl, stderr};
 
 fn eval(dataset: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    eval_ending(dataset, out, extra, 0)
+}
+
+/// Runs `eval`, checks its exit status (2: nothing evaluated) and returns the summary.
+fn eval_ending(dataset: &Path, out: &Path, extra: &[&str], status: i32) -> serde_json::Value {
     let mut args = vec!["eval", "--dataset", dataset.to_str().unwrap(), "--threads", "2", "--out", out.to_str().unwrap(), "--quiet"];
     args.extend_from_slice(extra);
     let run = mjgrasp(&args);
-    assert!(run.status.success(), "{}", stderr(&run));
+    assert_eq!(run.status.code(), Some(status), "{}", stderr(&run));
     serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap()
 }
 
@@ -60,15 +65,35 @@ fn bad_part_files_fail_their_object_by_name_and_the_run_goes_on() {
     let cylinder_parts = parts.join("Cylinder_demo_cylinder_1.0");
     std::fs::create_dir_all(&cylinder_parts).unwrap();
     std::fs::write(cylinder_parts.join("hulls.json"), "{\"parts\": 3}").unwrap();
-    let summary = eval(&dataset, &dir.path().join("out"), &["--hulls", parts.to_str().unwrap()]);
+    let summary = eval_ending(&dataset, &dir.path().join("out"), &["--hulls", parts.to_str().unwrap()], 2);
     let errors: Vec<String> = summary["errors"].as_array().unwrap().iter().map(|e| e["error"].as_str().unwrap().to_string()).collect();
     assert_eq!(errors.len(), 5, "{errors:?}");
     assert!(errors.iter().any(|e| e.contains("Box_demo_box_1.0/a.obj: the part is flat")), "{errors:?}");
     assert!(errors.iter().any(|e| e.contains("Cylinder_demo_cylinder_1.0/hulls.json: not a hull index")), "{errors:?}");
     assert!(errors.iter().any(|e| e.contains("Mug_demo_mug_1.0: no parts for this object")), "{errors:?}");
-    let conflicting = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--out", dir.path().join("x").to_str().unwrap(), "--hulls", parts.to_str().unwrap(), "--vhacd-resolution", "64"]);
+    let conflicting = mjgrasp(&[
+        "eval",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+        "--hulls",
+        parts.to_str().unwrap(),
+        "--vhacd-resolution",
+        "64",
+    ]);
     assert!(stderr(&conflicting).contains("--hulls uses given parts: it takes no decomposition options"), "{}", stderr(&conflicting));
-    let ignored = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--out", dir.path().join("y").to_str().unwrap(), "--decomposition", "vhacd", "--coacd-threshold", "0.1"]);
+    let ignored = mjgrasp(&[
+        "eval",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--out",
+        dir.path().join("y").to_str().unwrap(),
+        "--decomposition",
+        "vhacd",
+        "--coacd-threshold",
+        "0.1",
+    ]);
     assert!(stderr(&ignored).contains("--coacd-* options need --decomposition coacd or auto"), "{}", stderr(&ignored));
 }
 
@@ -77,7 +102,8 @@ fn coacd_decomposes_through_its_library_in_a_child_process() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = demo_dataset(dir.path(), 3);
     let bottle = dataset.join("grasps/Bottle_demo_bottle_1.0.h5");
-    let summary = eval(&dataset, &dir.path().join("out"), &["--decomposition", "coacd", "--cache", dir.path().join("cache").to_str().unwrap(), bottle.to_str().unwrap()]);
+    let summary =
+        eval(&dataset, &dir.path().join("out"), &["--decomposition", "coacd", "--cache", dir.path().join("cache").to_str().unwrap(), bottle.to_str().unwrap()]);
     assert_eq!(summary["decomposition"]["backend"], "coacd");
     assert_eq!(summary["decomposition"]["threshold"], 0.05);
     let geometry = &summary["objects"][0]["geometry"];
@@ -93,8 +119,12 @@ fn a_coacd_library_that_aborts_costs_each_object_not_the_run() {
     let dataset = demo_dataset(dir.path(), 2);
     // A stand-in for lib_coacd.so whose CoACD_run aborts, as C++ does on an internal error.
     let source = dir.path().join("abort.c");
-    std::fs::write(&source, "#include <stdlib.h>\n#include <stdio.h>\nvoid CoACD_setLogLevel(const char *l) {}\nvoid CoACD_freeMeshArray(void) {}\n\
-        void CoACD_run(void) { fprintf(stderr, \"terminate called: bad cut\\n\"); abort(); }\n").unwrap();
+    std::fs::write(
+        &source,
+        "#include <stdlib.h>\n#include <stdio.h>\nvoid CoACD_setLogLevel(const char *l) {}\nvoid CoACD_freeMeshArray(void) {}\n\
+        void CoACD_run(void) { fprintf(stderr, \"terminate called: bad cut\\n\"); abort(); }\n",
+    )
+    .unwrap();
     let library = dir.path().join("lib_abort.so");
     let built = Command::new("gcc").args(["-shared", "-fPIC", "-o", library.to_str().unwrap(), source.to_str().unwrap()]).status().expect("gcc runs");
     assert!(built.success());
@@ -105,7 +135,7 @@ fn a_coacd_library_that_aborts_costs_each_object_not_the_run() {
         .env("MJGRASP_COACD_LIB", &library)
         .output()
         .unwrap();
-    assert!(run.status.success(), "the run ends normally: {}", stderr(&run));
+    assert_eq!(run.status.code(), Some(2), "the run ends normally, nothing evaluated: {}", stderr(&run));
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let errors = summary["errors"].as_array().unwrap();
     assert_eq!(errors.len(), 5);
@@ -125,9 +155,22 @@ fn auto_keeps_vhacd_parts_within_the_error_target_and_takes_coacd_for_the_others
         &dataset,
         &dir.path().join("out"),
         &[
-            "--decomposition", "auto", "--excess-target-mm", "1", "--vhacd-resolution", "64", "--coacd-preprocess-resolution", "30",
-            "--coacd-mcts-iterations", "30", "--coacd-resolution", "500", "--cache", dir.path().join("cache").to_str().unwrap(),
-            bottle.to_str().unwrap(), bowl.to_str().unwrap(),
+            "--decomposition",
+            "auto",
+            "--excess-target-mm",
+            "1",
+            "--vhacd-resolution",
+            "64",
+            "--coacd-preprocess-resolution",
+            "30",
+            "--coacd-mcts-iterations",
+            "30",
+            "--coacd-resolution",
+            "500",
+            "--cache",
+            dir.path().join("cache").to_str().unwrap(),
+            bottle.to_str().unwrap(),
+            bowl.to_str().unwrap(),
         ],
     );
     assert_eq!(summary["decomposition"]["backend"], "auto");
@@ -136,7 +179,17 @@ fn auto_keeps_vhacd_parts_within_the_error_target_and_takes_coacd_for_the_others
     assert_eq!(objects[0]["geometry"]["parts_from"], "vhacd", "{}", objects[0]["geometry"]);
     assert!(excess(&objects[0]) <= 1.0);
     assert_eq!(objects[1]["geometry"]["parts_from"], "coacd", "the bowl's V-HACD parts stick out: {}", objects[1]["geometry"]);
-    let refused = mjgrasp(&["eval", "--dataset", dataset.to_str().unwrap(), "--out", dir.path().join("x").to_str().unwrap(), "--decomposition", "coacd", "--excess-target-mm", "2"]);
+    let refused = mjgrasp(&[
+        "eval",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+        "--decomposition",
+        "coacd",
+        "--excess-target-mm",
+        "2",
+    ]);
     assert!(stderr(&refused).contains("--excess-target-mm needs --decomposition auto"), "{}", stderr(&refused));
 }
 

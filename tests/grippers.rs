@@ -9,11 +9,11 @@ use std::path::Path;
 
 use common::{mjgrasp, read_jsonl, stderr};
 use mjgrasp::geometry::decomposition::Decomposition;
+use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
-use mjgrasp::inputs::acronym::MassProperties;
+use mjgrasp::protocol::Protocol;
 use mjgrasp::scene::gripper::{Gripper, MODELS};
 use mjgrasp::scene::{ObjectModel, scene_xml};
-use mjgrasp::sim::protocol::Protocol;
 use mjgrasp::sim::trial::run_trial;
 use mjgrasp::sim::world::World;
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -66,15 +66,24 @@ fn closed_gap_on_rod(gripper: &Gripper, diameter: f64) -> f64 {
     let r = diameter / 2.0;
     let length = 0.06;
     // A 24-sided prism standing for the rod, along world y.
-    let points: Vec<[f64; 3]> = (0..24).flat_map(|k| {
-        let a = std::f64::consts::TAU * k as f64 / 24.0;
-        [[r * a.cos(), -length / 2.0, r * a.sin()], [r * a.cos(), length / 2.0, r * a.sin()]]
-    }).collect();
+    let points: Vec<[f64; 3]> = (0..24)
+        .flat_map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 24.0;
+            [[r * a.cos(), -length / 2.0, r * a.sin()], [r * a.cos(), length / 2.0, r * a.sin()]]
+        })
+        .collect();
     let mass = 0.05;
     let inertia = Matrix3::from_diagonal(&Vector3::new(mass * length * length / 12.0, mass * r * r / 2.0, mass * length * length / 12.0));
     let mass_properties = MassProperties { mass, com: [0.0; 3], inertia };
     let hulls = Decomposition { hulls: vec![points] };
-    let object = ObjectModel { name: "rod", hulls: &hulls, mass: &mass_properties, volume: std::f64::consts::PI * r * r * length, friction: 1.0, visual_mesh_file: None };
+    let object = ObjectModel {
+        name: "rod",
+        hulls: &hulls,
+        mass: &mass_properties,
+        volume: std::f64::consts::PI * r * r * length,
+        friction: 1.0,
+        visual_mesh_file: None,
+    };
     let mut protocol = Protocol::preset("lift").unwrap();
     protocol.stages.truncate(1);
     let world = World::from_xml(&scene_xml(&object, &protocol, gripper, &Pose::identity())).unwrap();
@@ -115,7 +124,7 @@ fn bad_object_specs_and_gripper_names_are_named() {
         let path = spec.parent().unwrap().join(format!("{name}.json"));
         std::fs::write(&path, serde_json::to_vec(&value).unwrap()).unwrap();
         let out = eval(&["--mesh", path.to_str().unwrap(), "--grasps", yaml, "--format", "graspgen", "--out", dir.path().join(name).to_str().unwrap()]);
-        assert!(out.status.success(), "a bad object fails itself, not the run: {}", stderr(&out));
+        assert_eq!(out.status.code(), Some(2), "a bad object fails itself, and the run says nothing was evaluated: {}", stderr(&out));
         let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join(name).join("summary.json")).unwrap()).unwrap();
         summary["errors"][0]["error"].as_str().unwrap_or_else(|| panic!("{name}: no error in {summary}")).to_string()
     };
@@ -140,24 +149,39 @@ fn bad_object_specs_and_gripper_names_are_named() {
     let out = eval(&["--mesh", nan.to_str().unwrap(), "--grasps", yaml, "--format", "graspgen", "--out", dir.path().join("nan").to_str().unwrap()]);
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("nan/summary.json")).unwrap()).unwrap();
     let e = summary["errors"][0]["error"].as_str().unwrap();
-    assert!(out.status.success() && e.contains("nan.json: not an object spec"), "{e}");
+    assert!(out.status.code() == Some(2) && e.contains("nan.json: not an object spec"), "{e}");
 
-    let unknown = eval(&["--mesh", spec.to_str().unwrap(), "--grasps", yaml, "--format", "graspgen", "--gripper", "robotiq-3f", "--out", dir.path().join("u").to_str().unwrap()]);
-    assert!(stderr(&unknown).contains("--gripper robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140)"), "{}", stderr(&unknown));
+    let unknown = eval(&[
+        "--mesh",
+        spec.to_str().unwrap(),
+        "--grasps",
+        yaml,
+        "--format",
+        "graspgen",
+        "--gripper",
+        "robotiq-3f",
+        "--out",
+        dir.path().join("u").to_str().unwrap(),
+    ]);
+    assert!(stderr(&unknown).contains("--gripper: robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140)"), "{}", stderr(&unknown));
     let no_grasps = eval(&["--mesh", spec.to_str().unwrap(), "--out", dir.path().join("g").to_str().unwrap()]);
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("g/summary.json")).unwrap()).unwrap();
-    assert!(no_grasps.status.success() && summary["errors"][0]["error"].as_str().unwrap().contains("has no grasps of its own"), "{summary}");
+    assert!(no_grasps.status.code() == Some(2) && summary["errors"][0]["error"].as_str().unwrap().contains("has no grasps of its own"), "{summary}");
 }
 
 #[test]
 fn ply_and_gltf_meshes_read_as_the_obj_does() {
-    use mjgrasp::inputs::mesh::TriMesh;
+    use mjgrasp::geometry::mesh::TriMesh;
     let dir = tempfile::tempdir().unwrap();
     let mesh = mjgrasp::demo::shapes::box_mesh(0.05, 0.06, 0.1);
     let obj = dir.path().join("box.obj");
     mesh.write_obj(&obj).unwrap();
     // PLY (ASCII), the box's faces as quads split by the reader.
-    let mut ply = format!("ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n", mesh.vertices.len(), mesh.triangles.len());
+    let mut ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        mesh.vertices.len(),
+        mesh.triangles.len()
+    );
     for v in &mesh.vertices {
         ply.push_str(&format!("{} {} {}\n", v[0], v[1], v[2]));
     }
@@ -188,7 +212,8 @@ fn ply_and_gltf_meshes_read_as_the_obj_does() {
         let read = TriMesh::load(&dir.path().join(name), 1.0).unwrap();
         // OBJ readers renumber vertices: compare the triangles by their corners.
         let corners = |m: &TriMesh| {
-            let mut c: Vec<Vec<[i64; 3]>> = m.triangles.iter().map(|t| t.iter().map(|&i| m.vertices[i as usize].map(|x| (x * 1e6).round() as i64)).collect()).collect();
+            let mut c: Vec<Vec<[i64; 3]>> =
+                m.triangles.iter().map(|t| t.iter().map(|&i| m.vertices[i as usize].map(|x| (x * 1e6).round() as i64)).collect()).collect();
             c.sort();
             c
         };

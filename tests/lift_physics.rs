@@ -4,11 +4,11 @@
 //! add their accelerations to g), bisects m, and compares the boundary with 2μF/g.
 
 use mjgrasp::geometry::decomposition::Decomposition;
+use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
-use mjgrasp::inputs::acronym::MassProperties;
+use mjgrasp::protocol::{Protocol, Stage};
 use mjgrasp::scene::gripper::{Gripper, Named};
 use mjgrasp::scene::{ObjectModel, scene_xml};
-use mjgrasp::sim::protocol::{Protocol, Stage};
 use mjgrasp::sim::trial::{TrialOutcome, run_trial};
 use mjgrasp::sim::world::World;
 use nalgebra::{Matrix3, Vector3};
@@ -20,9 +20,7 @@ fn box_trial(mass: f64, friction: f64, protocol: &Protocol) -> TrialOutcome {
 }
 
 fn box_trial_with(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripper) -> TrialOutcome {
-    let corners: Vec<[f64; 3]> = (0..8)
-        .map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] }))
-        .collect();
+    let corners: Vec<[f64; 3]> = (0..8).map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] })).collect();
     let [x, y, z] = HALF.map(|h| 2.0 * h);
     let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (mass / 12.0);
     let hulls = Decomposition { hulls: vec![corners] };

@@ -17,8 +17,18 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     let (data, runs, report) = (dir.path().join("data"), dir.path().join("runs"), dir.path().join("report"));
     let manifest = ok(&["demo", "--out", data.to_str().unwrap(), "--grasps", "40", "--models"]);
     ok(&[
-        "eval", "--dataset", data.to_str().unwrap(), "--manifest", manifest.trim(), "--protocol", "lift", "--emd-episodes", "200",
-        "--out", runs.to_str().unwrap(), "--quiet",
+        "eval",
+        "--dataset",
+        data.to_str().unwrap(),
+        "--manifest",
+        manifest.trim(),
+        "--protocol",
+        "lift",
+        "--emd-episodes",
+        "200",
+        "--out",
+        runs.to_str().unwrap(),
+        "--quiet",
     ]);
     let printed = ok(&["report", "--runs", runs.to_str().unwrap(), "--out", report.to_str().unwrap()]);
     assert!(printed.contains("| good |"), "{printed}");
@@ -29,7 +39,12 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     let f = |r: &serde_json::Value, key: &str| r[key].as_f64().unwrap();
     eprintln!(
         "success {:.2} > {:.2} > {:.2}; EMD {:.3} < {:.3} < {:.3}",
-        f(&good, "success"), f(&noisy, "success"), f(&random, "success"), f(&good, "emd_mean"), f(&noisy, "emd_mean"), f(&random, "emd_mean")
+        f(&good, "success"),
+        f(&noisy, "success"),
+        f(&random, "success"),
+        f(&good, "emd_mean"),
+        f(&noisy, "emd_mean"),
+        f(&random, "emd_mean")
     );
     assert!(f(&good, "success") > f(&noisy, "success") && f(&noisy, "success") > f(&random, "success"));
     assert!(f(&good, "emd_mean") < f(&noisy, "emd_mean") && f(&noisy, "emd_mean") < f(&random, "emd_mean"));
@@ -70,7 +85,8 @@ fn compare_lists_exactly_the_grasps_that_differ() {
             let key = (r["object"].as_str().unwrap().to_string(), r["grasp_index"].as_u64().unwrap() as usize);
             let flip = flipped.iter().any(|&(o, i)| objects[o] == key.0 && i == key.1);
             let success = r["success"].as_bool().unwrap() != flip;
-            serde_json::json!({"object": key.0, "grasp_index": key.1, "success": success, "failed_stage": if success { None } else { Some("dropped") }}).to_string()
+            serde_json::json!({"object": key.0, "grasp_index": key.1, "success": success, "failed_stage": if success { None } else { Some("dropped") }})
+                .to_string()
         })
         .collect();
     std::fs::write(&b, lines.join("\n") + "\n").unwrap();

@@ -13,14 +13,38 @@ const RESOLUTION: &str = "64";
 
 fn prepare(dataset: &Path, cache: &Path) -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_mjgrasp"));
-    command.args(["prepare", "--dataset", dataset.to_str().unwrap(), "--cache", cache.to_str().unwrap(), "--threads", "1", "--decomposition", "vhacd", "--vhacd-resolution", RESOLUTION]);
+    command.args([
+        "prepare",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--decomposition",
+        "vhacd",
+        "--vhacd-resolution",
+        RESOLUTION,
+    ]);
     command
 }
 
 fn eval_args<'a>(dataset: &'a Path, cache: &'a Path, out: &'a Path) -> Vec<&'a str> {
     vec![
-        "eval", "--dataset", dataset.to_str().unwrap(), "--cache", cache.to_str().unwrap(), "--out", out.to_str().unwrap(),
-        "--decomposition", "vhacd", "--vhacd-resolution", RESOLUTION, "--threads", "2", "--quiet",
+        "eval",
+        "--dataset",
+        dataset.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--decomposition",
+        "vhacd",
+        "--vhacd-resolution",
+        RESOLUTION,
+        "--threads",
+        "2",
+        "--quiet",
     ]
 }
 

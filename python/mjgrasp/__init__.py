@@ -90,6 +90,8 @@ class Results:
         self._records = [json.loads(line) for line in self._lines]
         self._summary = json.loads(summary_json)
         records = self._records
+        #: Objects that could not be evaluated, as ``{"object": …, "error": …}`` (empty when all were).
+        self.errors: list[dict[str, str]] = [dict(e) for e in self._summary["errors"]]
 
         def measured(key: str) -> np.ndarray:
             return np.array([np.nan if r["measurements"].get(key) is None else r["measurements"][key] for r in records], dtype=float)
@@ -118,7 +120,8 @@ class Results:
 
     def __repr__(self) -> str:
         t = self._summary["total"]
-        return f"<mjgrasp.Results {t['grasps']} grasps, {100 * t['success_rate']:.1f} % success, protocol {self._summary['protocol']['name']}>"
+        protocol = self._summary.get("protocol_id") or self._summary["protocol"]
+        return f"<mjgrasp.Results {t['grasps']} grasps, {100 * t['success_rate']:.1f} % success, protocol {protocol['name']}>"
 
     def records(self) -> list[dict[str, Any]]:
         """The per-grasp records (``grasps.jsonl``'s, docs/schema.md), as dicts."""
@@ -177,7 +180,7 @@ def evaluate(
     *,
     protocol: Union[str, Mapping[str, Any]] = "lift",
     gripper: Optional[str] = None,
-    format: str = "acronym",
+    format: Optional[str] = None,
     convention: Optional[str] = None,
     threads: Optional[int] = None,
     seed: int = 0,
@@ -200,9 +203,12 @@ def evaluate(
             file in ``format``; ``None`` evaluates an ACRONYM file's own grasps.
         protocol: a preset name (:func:`protocol_names`) or a protocol dict (:func:`protocol`).
         gripper: ``"franka"``, ``"robotiq-2f-85"``, ``"robotiq-2f-140"`` or a gripper spec path;
-            ``None``: the gripper the grasp file names, else ``"franka"``.
+            ``None``: the gripper the grasps name (a GraspGen YAML's ``gripper:``, a convention's),
+            the Franka hand for ACRONYM's grasps and the ``acronym`` and ``graspldm`` formats
+            (arrays are ACRONYM's frame); for other grasps it must be given (``ValueError``).
         format: the layout of a grasp file (``acronym``, ``graspldm``, ``graspnet``, ``graspgen``,
-            ``pose-quat``); arrays are always ``(N, 4, 4)`` matrices.
+            ``pose-quat``); ``None``: from its extension (``.yaml`` graspgen, ``.csv`` pose-quat,
+            ``.npy``/``.npz``/``.json``/``.h5`` acronym). Arrays are always ``(N, 4, 4)`` matrices.
         convention: a named convention (``cgdf``, ``graspgen-robotiq-2f-140``, …) or a file.
         threads: worker threads (default: all cores); results do not depend on it.
         seed: the run's seed; every record carries it.
@@ -211,7 +217,8 @@ def evaluate(
             grandparent folder).
         density: kg/m³ of an object given as a bare mesh.
         decomposition: e.g. ``{"backend": "coacd", "threshold": 0.05, …}`` (``summary()["decomposition"]``
-            shows every key); default V-HACD at resolution 192.
+            shows every key; an unknown key or a value out of range is a ``ValueError``); default
+            ``auto``: V-HACD, and CoACD where V-HACD's parts stick out more than 3 mm.
         cache: the hull cache folder (default ``$MJGRASP_CACHE`` or ``~/.cache/mjgrasp``).
         force_gripper: evaluate grasps made for another gripper with ``gripper`` anyway.
         out: keep the run's files here (``grasps.jsonl``, ``summary.json``, ``timings.jsonl``); an
@@ -222,8 +229,9 @@ def evaluate(
         :class:`Results`.
 
     Raises:
-        ValueError: a bad argument or grasp array (the message names the row, ``grasps[i]``).
-        RuntimeError: the object could not be evaluated (the message names the file and why).
+        ValueError: a bad argument or grasp array (the message names the argument, or the row:
+            ``grasps[i]``).
+        RuntimeError: nothing could be evaluated (the message names the file and why).
         KeyboardInterrupt: Ctrl-C; the run stops after the trials in flight.
     """
     with tempfile.TemporaryDirectory(prefix="mjgrasp-") as scratch:

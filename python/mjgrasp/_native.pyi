@@ -13,7 +13,7 @@ def evaluate(
     grasps_array: Optional[np.ndarray],
     protocol: str,
     gripper: Optional[str],
-    format: str,
+    format: Optional[str],
     convention: Optional[str],
     threads: Optional[int],
     seed: int,

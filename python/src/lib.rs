@@ -1,5 +1,5 @@
-//! `mjgrasp._native`: the mjgrasp engine for Python. `evaluate` builds the same `EvalOptions` the
-//! CLI builds and calls the same `batch::evaluate`, into a folder (a temporary one unless `out` is
+//! `mjgrasp._native`: the mjgrasp engine for Python. `evaluate` fills the same `RunSpec` the CLI
+//! fills and calls the same `batch::evaluate`, into a folder (a temporary one unless `out` is
 //! given), and hands back the record lines and the summary exactly as written; `mjgrasp/__init__.py`
 //! turns them into arrays and dicts. The GIL is released while simulating; the writing thread
 //! checks for Ctrl-C and reports progress about every 100 ms.
@@ -11,20 +11,40 @@ use numpy::PyReadonlyArray3;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-use mjgrasp::batch::{DEFAULT_STEP_BUDGET, EvalOptions, RunObserver, evaluate as run};
-use mjgrasp::geometry::cache::default_cache_dir;
-use mjgrasp::geometry::decomposition::{DecompositionParams, Isolation};
+use mjgrasp::batch::{RunObserver, evaluate as run};
+use mjgrasp::geometry::decomposition::Isolation;
 use mjgrasp::geometry::pose::pose_from_matrix;
-use mjgrasp::inputs::conventions::{FrameConvention, GraspFormat};
-use mjgrasp::inputs::dataset::object_stem;
-use mjgrasp::inputs::manifest::GraspSets;
-use mjgrasp::metrics::emd::EmdParams;
+use mjgrasp::inputs::conventions::GraspFormat;
+use mjgrasp::outcome::Outcome;
+use mjgrasp::protocol::{PRESETS, Protocol};
 use mjgrasp::report::{RESULTS_FILE, SUMMARY_FILE};
-use mjgrasp::scene::gripper::Gripper;
-use mjgrasp::sim::protocol::{PRESETS, Protocol};
+use mjgrasp::spec::{ProtocolSource, RunSpec, Setting, SettingNames, SpecError, decomposition_from_json};
 
 fn runtime(e: anyhow::Error) -> PyErr {
     PyRuntimeError::new_err(format!("{e:#}"))
+}
+
+/// How Python names the settings of a run specification: its keyword arguments.
+struct PythonNames;
+
+impl SettingNames for PythonNames {
+    fn name(&self, setting: Setting) -> String {
+        format!("{}=…", setting.key())
+    }
+    fn with_value(&self, setting: Setting, value: &str) -> String {
+        format!("{}={value}", setting.key())
+    }
+    fn switched_on(&self, setting: Setting) -> String {
+        format!("{}=True", setting.key())
+    }
+    fn key_with_value(&self, setting: Setting, key: &str, value: &str) -> String {
+        format!("{}[{key:?}]={value}", setting.key())
+    }
+}
+
+/// A bad argument, in Python's words.
+fn bad_argument(e: SpecError) -> PyErr {
+    PyValueError::new_err(e.message(&PythonNames))
 }
 
 /// Progress to a Python callback, Ctrl-C (or an exception in the callback) as a stop.
@@ -42,10 +62,10 @@ impl Observer {
 
 impl RunObserver for Observer {
     fn progress(&self, done: usize, total: usize) {
-        if let Some(callback) = &self.callback {
-            if let Err(e) = Python::attach(|py| callback.call1(py, (done, total)).map(drop)) {
-                self.keep(e);
-            }
+        if let Some(callback) = &self.callback
+            && let Err(e) = Python::attach(|py| callback.call1(py, (done, total)).map(drop))
+        {
+            self.keep(e);
         }
     }
 
@@ -84,7 +104,7 @@ fn evaluate(
     grasps_array: Option<PyReadonlyArray3<f64>>,
     protocol: &str,
     gripper: Option<String>,
-    format: &str,
+    format: Option<String>,
     convention: Option<String>,
     threads: Option<usize>,
     seed: u64,
@@ -100,18 +120,29 @@ fn evaluate(
 ) -> PyResult<(Vec<String>, String)> {
     // The results of a call without `out`: removed when dropped.
     let temporary = match out {
-        None => Some(tempfile::Builder::new().prefix("mjgrasp-python-").tempdir().map_err(|e| PyRuntimeError::new_err(format!("cannot create a scratch folder: {e}")))?),
+        None => Some(
+            tempfile::Builder::new()
+                .prefix("mjgrasp-python-")
+                .tempdir()
+                .map_err(|e| PyRuntimeError::new_err(format!("cannot create a scratch folder: {e}")))?,
+        ),
         Some(_) => None,
     };
     let out_dir = out.unwrap_or_else(|| temporary.as_ref().expect("made").path().join("run"));
-    let protocol: Protocol = serde_json::from_str(protocol).map_err(|e| PyValueError::new_err(format!("protocol: not a valid protocol: {e}")))?;
-    let format: GraspFormat =
-        serde_json::from_value(serde_json::Value::String(format.into())).map_err(|_| PyValueError::new_err(format!("format {format:?}: unknown grasp format")))?;
-    let decomposition: DecompositionParams = match decomposition {
-        Some(json) => serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("decomposition: {e}")))?,
-        None => DecompositionParams::default(),
+    let protocol: serde_json::Value = serde_json::from_str(protocol).map_err(|e| PyValueError::new_err(format!("protocol: not JSON: {e}")))?;
+    let format = format
+        .map(|name| {
+            serde_json::from_value::<GraspFormat>(serde_json::Value::String(name.clone()))
+                .map_err(|_| PyValueError::new_err(format!("format={name:?}: unknown grasp format")))
+        })
+        .transpose()?;
+    let decomposition = match decomposition {
+        Some(json) => {
+            decomposition_from_json(serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("decomposition: {e}")))?).map_err(bad_argument)?
+        }
+        None => Default::default(),
     };
-    let grasp_file = match (grasps_file, &grasps_array) {
+    let grasps = match (grasps_file, &grasps_array) {
         (Some(file), None) => Some(file),
         (None, Some(array)) => {
             let dir = temporary.as_ref().map_or_else(|| out_dir.clone(), |t| t.path().to_path_buf());
@@ -123,45 +154,40 @@ fn evaluate(
         (None, None) => None,
         (Some(_), Some(_)) => return Err(PyValueError::new_err("grasps: give a file or an array, not both")),
     };
-    let convention = convention.as_deref().map(FrameConvention::resolve).transpose().map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
-    let grasp_sets = grasp_file.map(|file| GraspSets { format, convention, files: [(object_stem(&object), file)].into() });
-    let made_for = grasp_sets.as_ref().map(GraspSets::made_for).transpose().map_err(runtime)?.flatten();
-    let gripper = Gripper::choose(gripper.as_deref(), made_for.as_ref(), force_gripper).map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
-    let root = dataset.unwrap_or_else(|| object.parent().and_then(Path::parent).map_or_else(|| PathBuf::from("."), Path::to_path_buf));
     let (program, args) = worker.split_first().map(|(p, a)| (PathBuf::from(p), a.to_vec())).ok_or_else(|| PyValueError::new_err("worker: empty command"))?;
     let observer = Arc::new(Observer { callback: progress, raised: Mutex::new(None) });
-    let options = EvalOptions {
-        dataset_root: root,
+    let spec = RunSpec {
+        dataset,
         objects: vec![object],
         density,
-        grasp_sets,
-        protocol: protocol.for_gripper(&gripper),
+        grasps,
+        format,
+        convention,
         gripper,
-        threads: threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1),
+        force_gripper,
+        protocol: ProtocolSource::Value(protocol),
+        decomposition,
+        threads,
         seed,
         sample,
-        emd: EmdParams::default(),
-        shard: None,
-        step_budget: DEFAULT_STEP_BUDGET,
-        out_dir: out_dir.clone(),
-        cache_dir: cache.or_else(default_cache_dir),
-        decomposition,
+        cache,
         isolation: Isolation::ChildProcess { program, args },
         quiet: true,
         observer: Some(observer.clone()),
+        ..RunSpec::new(&out_dir)
     };
+    let [options] = <[_; 1]>::try_from(spec.runs().map_err(bad_argument)?).map_err(|_| PyRuntimeError::new_err("one object makes one run"))?;
     let result = py.detach(|| run(&options));
     if let Some(raised) = observer.raised.lock().expect("observer lock").take() {
         return Err(raised);
     }
     let summary = result.map_err(runtime)?;
+    if summary.outcome() == Outcome::Nothing {
+        let why = summary.errors.iter().map(|e| e.error.clone()).collect::<Vec<_>>().join("; ");
+        return Err(PyRuntimeError::new_err(format!("nothing was evaluated: {why}")));
+    }
     let records = std::fs::read_to_string(out_dir.join(RESULTS_FILE)).map_err(|e| runtime(e.into()))?;
     let lines: Vec<String> = records.lines().map(str::to_string).collect();
-    if lines.is_empty() {
-        if let Some(error) = summary.errors.first() {
-            return Err(PyRuntimeError::new_err(error.error.clone()));
-        }
-    }
     let summary_json = std::fs::read_to_string(out_dir.join(SUMMARY_FILE)).map_err(|e| runtime(e.into()))?;
     Ok((lines, summary_json))
 }

@@ -81,7 +81,8 @@ def test_a_mesh_spec_and_graspgen_yaml_evaluate_with_the_gripper_the_file_names(
     as_dict["name"] = "canister"
     again = mjgrasp.evaluate(as_dict, yaml, format="graspgen", cache=cache, decomposition=COARSE)
     assert again.record_lines() == res.record_lines()
-    with pytest.raises(ValueError, match="is for gripper robotiq_2f_140, not franka: pass --force-gripper"):
+    assert res.errors == [] and res.summary()["gripper"]["chosen_by"].endswith("canister.2f140.yaml")
+    with pytest.raises(ValueError, match="is for gripper robotiq_2f_140, not franka: pass force_gripper=True"):
         mjgrasp.evaluate(spec, yaml, format="graspgen", gripper="franka", cache=cache, decomposition=COARSE)
 
 
@@ -119,13 +120,14 @@ def test_progress_and_custom_protocols(demo, cache):
     custom["name"], custom["version"] = "lift-short-hold", 1
     custom["stages"] = custom["stages"][:3]
     res = mjgrasp.evaluate(mug, None, protocol=custom, cache=cache, decomposition=COARSE, progress=lambda done, total: seen.append((done, total)))
-    assert {r["protocol"] for r in res.records()} == {"lift-short-hold"}
+    assert {r["protocol"] for r in res.records()} == {"custom:lift-short-hold"}
+    assert {r["protocol_hash"] for r in res.records()} == {res.summary()["protocol_id"]["hash"]}
     assert res.summary()["protocol"]["stages"] == custom["stages"]
     assert seen and seen[-1][0] <= seen[-1][1] == 8
     assert all(a[0] <= b[0] for a, b in zip(seen, seen[1:])), "progress only grows"
     with pytest.raises(ValueError, match="not a preset"):
         mjgrasp.protocol("lift2")
-    with pytest.raises(ValueError, match="protocol: not a valid protocol"):
+    with pytest.raises(ValueError, match="protocol=…: missing field"):
         mjgrasp.evaluate(mug, None, protocol={"name": "broken"})
 
 
@@ -142,3 +144,72 @@ def test_ctrl_c_stops_the_run_promptly(demo, cache):
         mjgrasp.evaluate(bowl, None, protocol=slow, cache=cache, decomposition=COARSE, threads=2)
     timer.cancel()
     assert time.monotonic() - started < 60, "the trials in flight end, then the call returns"
+
+
+def cli_fails(*args):
+    """Runs the CLI expecting it to refuse: its exit status and stderr."""
+    out = subprocess.run([str(BINARY), *map(str, args)], capture_output=True, text=True)
+    return out.returncode, out.stderr
+
+
+@pytest.fixture(scope="module")
+def bad_inputs(demo, tmp_path_factory):
+    """Files for the bad-use cases: a YAML without its gripper, a protocol with a misspelt key,
+    a grasp file of unknown type, a spec whose mesh is missing."""
+    root = tmp_path_factory.mktemp("bad")
+    yaml = (demo / "mesh-only" / "canister.2f140.yaml").read_text()
+    (root / "canister.yaml").write_text("".join(line for line in yaml.splitlines(True) if not line.startswith("gripper:")))
+    typo = mjgrasp.protocol("lift")
+    typo["grip_forse"] = 30.0
+    (root / "typo.json").write_text(json.dumps(typo))
+    np.savetxt(root / "grasps.txt", np.zeros((2, 7)))
+    (root / "missing.json").write_text(json.dumps({"mesh": str(root / "nope.stl")}))
+    np.save(root / "box.npy", box_grasps(2))
+    return root
+
+
+# Each case: the Python call, the CLI arguments, the Python exception and message, the CLI's message.
+# Both refuse before simulating; the CLI exits 2.
+BAD_USE = {
+    "zero threads": (
+        lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", threads=0),
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--threads", "0"],
+        ValueError, "threads=0: must be at least 1", "--threads 0: must be at least 1"),
+    "zero sample": (
+        lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", sample=0),
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--sample", "0"],
+        ValueError, "sample=0: must be at least 1", "--sample 0: must be at least 1"),
+    "a gripper not named": (
+        lambda d, b: mjgrasp.evaluate(d / "mesh-only/canister.json", b / "canister.yaml"),
+        lambda d, b: ["eval", "--mesh", d / "mesh-only/canister.json", "--grasps", b / "canister.yaml"],
+        ValueError, r"graspgen grasps do not say which gripper they were made for: pass gripper=…", "graspgen grasps do not say which gripper they were made for: pass --gripper"),
+    "an out-of-range decomposition": (
+        lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", decomposition={"backend": "auto", "target_excess_p95_mm": -1}),
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--excess-target-mm=-1"],
+        ValueError, r'decomposition\["target_excess_p95_mm"\]=-1: must be a positive number of mm', "--excess-target-mm -1: must be a positive number of mm"),
+    "a misspelt decomposition setting": (
+        lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", decomposition={"backend": "vhacd", "resolutoin": 64}),
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--decomposition", "vhacd", "--vhacd-resolutoin", "64"],
+        ValueError, r'decomposition=…: unknown key "resolutoin" \(known: .*resolution', "unexpected argument '--vhacd-resolutoin'"),
+    "a misspelt protocol key": (
+        lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", protocol=json.loads((b / "typo.json").read_text())),
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--protocol-file", b / "typo.json"],
+        ValueError, 'protocol=…: unknown key "grip_forse"', 'typo.json: unknown key "grip_forse"'),
+    "a grasp file of unknown type": (
+        lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", b / "grasps.txt"),
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--grasps", b / "grasps.txt"],
+        ValueError, "grasps.txt: cannot tell the grasp format from the file's extension: pass format=…", "grasps.txt: cannot tell the grasp format from the file's extension: pass --format"),
+    "nothing evaluated": (
+        lambda d, b: mjgrasp.evaluate(b / "missing.json", b / "box.npy"),
+        lambda d, b: ["eval", "--mesh", b / "missing.json", "--grasps", b / "box.npy"],
+        RuntimeError, "nothing was evaluated: .*nope.stl not found", "nope.stl not found"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_USE)
+def test_bad_use_means_the_same_in_python_and_on_the_command_line(demo, bad_inputs, tmp_path, case):
+    call, args, exception, python_message, cli_message = BAD_USE[case]
+    with pytest.raises(exception, match=python_message):
+        call(demo, bad_inputs)
+    status, stderr = cli_fails(*args(demo, bad_inputs), "--out", tmp_path / "cli", "--quiet")
+    assert status == 2 and cli_message in stderr, (status, stderr)

@@ -71,16 +71,19 @@ impl Job for TrialJob<'_> {
         let options = self.options;
         let h5 = &self.objects[index];
         let started = Instant::now();
-        let fingertip = options.gripper.fingertip_depth();
+        let fingertip = options.gripper.gripper.fingertip_depth();
         let Loaded { source, scores, dataset_good } = read_object(h5, &options.dataset_root, options.density, options.grasp_sets.as_ref(), fingertip)?;
         let (name, class) = (source.name.clone(), source.class.clone());
+        if source.grasps.is_empty() {
+            anyhow::bail!("{}: no grasp to evaluate", options.grasp_sets.as_ref().and_then(|s| s.files.get(&name)).unwrap_or(h5).display());
+        }
         let selected = select(source.grasps.len(), options.sample, options.seed);
         let done = self.finished.done.get(&name);
         let todo: Vec<usize> = selected.iter().copied().filter(|i| done.is_none_or(|d| !d.contains(i))).collect();
         let object = PreparedObject::load(source, self.decomposer)?;
         let read_seconds = started.elapsed().as_secs_f64() - object.timings.decomposition_seconds;
         let compile_started = Instant::now();
-        let world = object.world(&options.protocol, &options.gripper)?;
+        let world = object.world(&options.protocol, &options.gripper.gripper)?;
         crate::sim::world::release_freed_memory();
         let compile_seconds = compile_started.elapsed().as_secs_f64();
         let evaluated: Vec<Pose> = selected.iter().map(|&i| object.source.grasps[i]).collect();
@@ -96,8 +99,9 @@ impl Job for TrialJob<'_> {
         let context = RecordContext {
             object: name.clone(),
             class: class.clone(),
-            protocol: options.protocol.name.clone(),
-            protocol_version: options.protocol.version,
+            protocol: options.protocol_id.record_name(),
+            protocol_version: options.protocol_id.version,
+            protocol_hash: options.protocol_id.record_hash(),
             seed: options.seed,
         };
         let items = todo.len();
@@ -154,7 +158,13 @@ pub struct RunWriter<'a> {
 }
 
 impl<'a> RunWriter<'a> {
-    pub fn new(options: &'a EvalOptions, objects: &'a [PathBuf], earlier_counts: HashMap<String, TallyCounter>, records: RecordWriter, timings: TimingsWriter) -> Self {
+    pub fn new(
+        options: &'a EvalOptions,
+        objects: &'a [PathBuf],
+        earlier_counts: HashMap<String, TallyCounter>,
+        records: RecordWriter,
+        timings: TimingsWriter,
+    ) -> Self {
         RunWriter {
             options,
             objects,
@@ -210,7 +220,11 @@ impl Sink<TrialJob<'_>> for RunWriter<'_> {
             Ok(done) => {
                 self.timings.write(&TimingRow::Object(done.timing))?;
                 let tally = counts.tally();
-                self.progress.object_done(object, &done.name, &format!("{} grasps, {:.1}% success ({simulated} simulated)", tally.grasps, 100.0 * tally.success_rate));
+                self.progress.object_done(
+                    object,
+                    &done.name,
+                    &format!("{} grasps, {:.1}% success ({simulated} simulated)", tally.grasps, 100.0 * tally.success_rate),
+                );
                 self.total.merge(&counts);
                 self.summaries.push(ObjectSummary { object: done.name, class: done.class, tally, geometry: done.geometry, emd: done.emd });
             }

@@ -19,13 +19,13 @@ use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation}
 use crate::inputs::dataset::object_stem;
 use crate::inputs::manifest::GraspSets;
 use crate::metrics::emd::EmdParams;
+use crate::protocol::{Protocol, ProtocolId};
 use crate::report::jsonl::RecordWriter;
 use crate::report::summary::RunSummary;
 use crate::report::timings::{RunClock, TIMINGS_FILE, TimingsWriter};
 use crate::report::{RESULTS_FILE, SETTINGS_FILE, SUMMARY_FILE};
-use crate::scene::gripper::Gripper;
+use crate::scene::gripper::ChosenGripper;
 use crate::shard::Shard;
-use crate::sim::protocol::Protocol;
 
 use job::{RunWriter, TrialJob};
 use resume::{Finished, RunSettings};
@@ -41,9 +41,12 @@ pub struct EvalOptions {
     /// Generated grasp sets to evaluate instead of the dataset grasps, by object stem; objects
     /// without one are refused.
     pub grasp_sets: Option<GraspSets>,
+    /// The protocol as the gripper runs it (a URDF gripper's grip force replaces the protocol's).
     pub protocol: Protocol,
-    /// The hand; a URDF gripper's grip force replaces the protocol's (see [`effective_protocol`]).
-    pub gripper: Gripper,
+    /// What the protocol is, as given (before the gripper's changes): records name it.
+    pub protocol_id: ProtocolId,
+    /// The hand, and why it judges these grasps.
+    pub gripper: ChosenGripper,
     pub threads: usize,
     pub seed: u64,
     /// At most this many grasps per object, a seeded random subset in input order.
@@ -99,10 +102,10 @@ impl EvalOptions {
 pub const DEFAULT_STEP_BUDGET: u64 = 100_000;
 
 pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
-    if let Some(sets) = &options.grasp_sets {
-        if let Some(h5) = options.objects.iter().find(|h5| !sets.files.contains_key(&object_stem(h5))) {
-            bail!("{}: no generated grasp set given for this object", h5.display());
-        }
+    if let Some(sets) = &options.grasp_sets
+        && let Some(h5) = options.objects.iter().find(|h5| !sets.files.contains_key(&object_stem(h5)))
+    {
+        bail!("{}: no generated grasp set given for this object", h5.display());
     }
     let clock = RunClock::start();
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
@@ -112,7 +115,8 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     let records = RecordWriter::resume(&results_path, finished.complete_bytes)?;
     let timings = TimingsWriter::open(&options.out_dir.join(TIMINGS_FILE))?;
     let objects = crate::shard::select(options.shard, &options.objects);
-    let decomposer = Decomposer { params: options.decomposition.clone(), isolation: options.isolation.clone(), cache: HullCache::new(options.cache_dir.clone()) };
+    let decomposer =
+        Decomposer { params: options.decomposition.clone(), isolation: options.isolation.clone(), cache: HullCache::new(options.cache_dir.clone()) };
     let mut writer = RunWriter::new(options, &objects, std::mem::take(&mut finished.counts), records, timings);
     let job = TrialJob { options, objects: &objects, finished: &finished, decomposer: &decomposer };
     crate::pipeline::run(&job, objects.len(), options.threads, &mut writer)?;
@@ -123,6 +127,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         mujoco_version: crate::MUJOCO_VERSION.into(),
         seed: options.seed,
         protocol: options.protocol.clone(),
+        protocol_id: Some(options.protocol_id.clone()),
         gripper: options.gripper.info(),
         decomposition: options.decomposition.clone(),
         shard: options.shard,
@@ -140,11 +145,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
 /// draws the same perturbations whatever else runs, on any thread, resumed or not.
 pub fn grasp_seed(run_seed: u64, object: &str, grasp_index: usize) -> u64 {
     use sha2::{Digest, Sha256};
-    let digest = Sha256::new()
-        .chain_update(run_seed.to_le_bytes())
-        .chain_update(object.as_bytes())
-        .chain_update((grasp_index as u64).to_le_bytes())
-        .finalize();
+    let digest = Sha256::new().chain_update(run_seed.to_le_bytes()).chain_update(object.as_bytes()).chain_update((grasp_index as u64).to_le_bytes()).finalize();
     u64::from_le_bytes(digest[..8].try_into().expect("8 bytes"))
 }
 

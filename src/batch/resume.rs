@@ -11,12 +11,12 @@ use crate::batch::EvalOptions;
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::conventions::FrameConvention;
 use crate::metrics::emd::EmdParams;
+use crate::protocol::Protocol;
 use crate::report::jsonl::for_each_record;
 use crate::report::record::GraspRecord;
 use crate::report::summary::TallyCounter;
 use crate::scene::gripper::GripperInfo;
 use crate::shard::Shard;
-use crate::sim::protocol::Protocol;
 
 /// What an earlier, interrupted run in the output folder already finished, per object.
 #[derive(Default)]
@@ -41,7 +41,8 @@ impl Finished {
 }
 
 fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result<()> {
-    let same_protocol = r.protocol == options.protocol.name && r.protocol_version == options.protocol.version;
+    let id = &options.protocol_id;
+    let same_protocol = r.protocol == id.record_name() && r.protocol_version == id.version && r.protocol_hash == id.record_hash();
     if !same_protocol || r.seed != options.seed || r.mjgrasp_version != crate::VERSION {
         bail!(
             "{}: holds results of another run (protocol {} v{}, seed {}, mjgrasp {}); resume with the same settings and \

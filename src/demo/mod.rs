@@ -14,8 +14,8 @@ use anyhow::{Context, Result};
 use rand::SeedableRng;
 
 use crate::geometry::mass::{ACRONYM_DENSITY, mesh_mass_properties};
+use crate::geometry::mesh::TriMesh;
 use crate::inputs::acronym::{AcronymFileContents, write_acronym_h5};
-use crate::inputs::mesh::TriMesh;
 
 /// (class, id, mesh) of every demo object.
 pub fn demo_objects() -> Vec<(&'static str, &'static str, TriMesh)> {
@@ -54,7 +54,8 @@ pub fn write_mesh_only_object(root: &Path, grasps: usize, seed: u64) -> Result<(
     let mut file = std::fs::File::create(&stl).with_context(|| format!("{}: cannot write", stl.display()))?;
     stl_io::write_stl(&mut file, millimetres.iter()).with_context(|| format!("{}: cannot write", stl.display()))?;
     let spec = dir.join(format!("{MESH_ONLY_STEM}.json"));
-    let spec_text = serde_json::json!({"mesh": format!("{MESH_ONLY_STEM}.stl"), "scale": 0.001, "density": 300.0, "friction": 0.8, "class": "Canister", "up": "+z"});
+    let spec_text =
+        serde_json::json!({"mesh": format!("{MESH_ONLY_STEM}.stl"), "scale": 0.001, "density": 300.0, "friction": 0.8, "class": "Canister", "up": "+z"});
     std::fs::write(&spec, serde_json::to_vec_pretty(&spec_text)?).with_context(|| format!("{}: cannot write", spec.display()))?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_add(100));
     let poses = sampler::sample_grasps(&mesh, grasps, &Gripper::Named(Named::Robotiq2f140), &mut rng);
@@ -94,8 +95,7 @@ pub fn write_demo_dataset_labelled(
     for (k, (class, id, mesh)) in demo_objects().into_iter().enumerate() {
         let mesh_rel = format!("meshes/{class}/{id}.obj");
         let mesh_path = root.join(&mesh_rel);
-        std::fs::create_dir_all(mesh_path.parent().expect("mesh path has a folder"))
-            .with_context(|| format!("{}: cannot create", root.display()))?;
+        std::fs::create_dir_all(mesh_path.parent().expect("mesh path has a folder")).with_context(|| format!("{}: cannot create", root.display()))?;
         mesh.write_obj(&mesh_path)?;
         let (volume, mass) = mesh_mass_properties(&mesh, ACRONYM_DENSITY)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed.wrapping_add(k as u64));

@@ -10,46 +10,27 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::batch::{DEFAULT_STEP_BUDGET, EvalOptions, evaluate};
-use crate::inputs::dataset::object_stem;
-use crate::report::RESULTS_FILE;
-use crate::geometry::decomposition::{DecompositionParams, Isolation};
+use crate::batch::evaluate;
 use crate::geometry::pose::Pose;
+use crate::inputs::dataset::object_stem;
 use crate::inputs::grasp_file::write_npy;
-use crate::metrics::emd::EmdParams;
-use crate::sim::protocol::Protocol;
+use crate::report::RESULTS_FILE;
+use crate::spec::RunSpec;
 
 /// Pose noise of the "noisy" model: σ of each translation component (m) and of the rotation angle (rad).
 const NOISE: (f64, f64) = (0.02, 0.3);
 /// Grasps per object and model.
 const PER_MODEL: usize = 20;
 
-/// Writes the demo data set labelled by `protocol` under `root`, and the three models under
-/// `root/models`; returns the manifest's path.
-pub fn write_demo_models(root: &Path, grasps_per_object: usize, seed: u64, protocol: &Protocol, threads: usize, cache_dir: Option<PathBuf>) -> Result<PathBuf> {
+/// Writes the demo data set labelled by the `lift` protocol under `root`, and the three models
+/// under `root/models`; returns the manifest's path.
+pub fn write_demo_models(root: &Path, grasps_per_object: usize, seed: u64, threads: usize, cache_dir: Option<PathBuf>) -> Result<PathBuf> {
     let objects = super::write_demo_dataset(root, grasps_per_object, seed)?;
     let labelling = root.join("labelling");
-    let options = EvalOptions {
-        dataset_root: root.to_path_buf(),
-        objects: objects.clone(),
-        grasp_sets: None,
-        protocol: protocol.clone(),
-        gripper: crate::scene::gripper::Gripper::default(),
-        density: crate::geometry::mass::ACRONYM_DENSITY,
-        threads,
-        seed,
-        sample: None,
-        emd: EmdParams::default(),
-        shard: None,
-        step_budget: DEFAULT_STEP_BUDGET,
-        out_dir: labelling.clone(),
-        cache_dir,
-        decomposition: DecompositionParams::default(),
-        isolation: Isolation::InProcess,
-        quiet: true,
-        observer: None,
-    };
-    evaluate(&options)?;
+    let spec = RunSpec { dataset: Some(root.to_path_buf()), threads: Some(threads), seed, cache: cache_dir, quiet: true, ..RunSpec::new(&labelling) };
+    for run in spec.runs()? {
+        evaluate(&run)?;
+    }
     let mut labels: HashMap<String, Vec<bool>> = HashMap::new();
     crate::report::jsonl::for_each_record(&labelling.join(RESULTS_FILE), |r, _| {
         let of_object = labels.entry(r.object.clone()).or_insert_with(|| vec![false; grasps_per_object]);
@@ -62,7 +43,8 @@ pub fn write_demo_models(root: &Path, grasps_per_object: usize, seed: u64, proto
     let mut manifest: BTreeMap<&str, BTreeMap<String, String>> = BTreeMap::new();
     for h5 in &objects {
         let object = crate::inputs::acronym::read_acronym(h5, root)?;
-        let good: Vec<Pose> = object.grasps.iter().zip(object.labels.as_deref().unwrap_or(&[])).filter(|(_, ok)| **ok).map(|(g, _)| *g).take(PER_MODEL).collect();
+        let good: Vec<Pose> =
+            object.grasps.iter().zip(object.labels.as_deref().unwrap_or(&[])).filter(|(_, ok)| **ok).map(|(g, _)| *g).take(PER_MODEL).collect();
         if good.is_empty() {
             continue;
         }
@@ -77,7 +59,8 @@ pub fn write_demo_models(root: &Path, grasps_per_object: usize, seed: u64, proto
             manifest.entry(model).or_default().insert(object_stem(h5), file);
         }
     }
-    let json = serde_json::json!({ "models": manifest.iter().map(|(m, g)| (m.to_string(), serde_json::json!({ "grasps": g }))).collect::<serde_json::Map<_, _>>() });
+    let json =
+        serde_json::json!({ "models": manifest.iter().map(|(m, g)| (m.to_string(), serde_json::json!({ "grasps": g }))).collect::<serde_json::Map<_, _>>() });
     let path = root.join("models/manifest.json");
     crate::atomic::write_atomic(&path, &serde_json::to_vec_pretty(&json)?)?;
     Ok(path)

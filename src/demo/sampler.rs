@@ -6,8 +6,8 @@
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 
+use crate::geometry::mesh::TriMesh;
 use crate::geometry::pose::Pose;
-use crate::inputs::mesh::TriMesh;
 use crate::scene::gripper::Gripper;
 
 /// Half-angle of the accepted friction cone (μ ≈ 0.5).

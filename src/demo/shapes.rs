@@ -3,25 +3,16 @@
 
 use std::f64::consts::TAU;
 
-use crate::inputs::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
 
 /// Radial segments of solids of revolution.
 const SEGMENTS: usize = 48;
 
 pub fn box_mesh(sx: f64, sy: f64, sz: f64) -> TriMesh {
-    let v = |i: usize| {
-        [
-            if i & 1 == 0 { -sx / 2.0 } else { sx / 2.0 },
-            if i & 2 == 0 { -sy / 2.0 } else { sy / 2.0 },
-            if i & 4 == 0 { 0.0 } else { sz },
-        ]
-    };
+    let v = |i: usize| [if i & 1 == 0 { -sx / 2.0 } else { sx / 2.0 }, if i & 2 == 0 { -sy / 2.0 } else { sy / 2.0 }, if i & 4 == 0 { 0.0 } else { sz }];
     let mesh = TriMesh {
         vertices: (0..8).map(v).collect(),
-        triangles: vec![
-            [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-            [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
-        ],
+        triangles: vec![[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]],
     };
     outward(mesh)
 }
@@ -65,26 +56,12 @@ pub fn cylinder(radius: f64, height: f64) -> TriMesh {
 
 pub fn bottle(radius: f64, height: f64, neck_radius: f64) -> TriMesh {
     let shoulder = 0.65 * height;
-    revolve(&[
-        (0.0, 0.0),
-        (radius, 0.0),
-        (radius, shoulder),
-        (neck_radius, shoulder + 0.18 * height),
-        (neck_radius, height),
-        (0.0, height),
-    ])
+    revolve(&[(0.0, 0.0), (radius, 0.0), (radius, shoulder), (neck_radius, shoulder + 0.18 * height), (neck_radius, height), (0.0, height)])
 }
 
 /// An open vessel: outer wall, rim, inner wall and a solid floor of `wall` thickness.
 pub fn vessel(bottom_radius: f64, top_radius: f64, height: f64, wall: f64) -> TriMesh {
-    revolve(&[
-        (0.0, 0.0),
-        (bottom_radius, 0.0),
-        (top_radius, height),
-        (top_radius - wall, height),
-        (bottom_radius - wall, wall),
-        (0.0, wall),
-    ])
+    revolve(&[(0.0, 0.0), (bottom_radius, 0.0), (top_radius, height), (top_radius - wall, height), (bottom_radius - wall, wall), (0.0, wall)])
 }
 
 /// A mug: a straight vessel plus a rectangular-section handle bent in a half ring on +x.

@@ -19,9 +19,7 @@ pub fn default_cache_dir() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("MJGRASP_CACHE") {
         return Some(PathBuf::from(dir));
     }
-    let base = std::env::var_os("XDG_CACHE_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+    let base = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
     Some(base.join("mjgrasp"))
 }
 
@@ -66,11 +64,11 @@ impl HullCache {
         if self.write_failed.load(Ordering::Relaxed) {
             return;
         }
-        if let Err(e) = write_entry(&path, bytes) {
-            if !self.write_failed.swap(true, Ordering::Relaxed) {
-                let dir = self.dir.as_ref().expect("a path implies a folder");
-                eprintln!("mjgrasp: warning: cache {} cannot be written ({e:#}); decompositions are used but not stored", dir.display());
-            }
+        if let Err(e) = write_entry(&path, bytes)
+            && !self.write_failed.swap(true, Ordering::Relaxed)
+        {
+            let dir = self.dir.as_ref().expect("a path implies a folder");
+            eprintln!("mjgrasp: warning: cache {} cannot be written ({e:#}); decompositions are used but not stored", dir.display());
         }
     }
 }

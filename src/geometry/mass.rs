@@ -6,8 +6,15 @@
 use anyhow::{Result, bail};
 use nalgebra::{Matrix3, Vector3};
 
-use crate::inputs::acronym::MassProperties;
-use crate::inputs::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
+
+/// Mass properties of the object in the scaled mesh frame (inertia about the COM, mesh axes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MassProperties {
+    pub mass: f64,
+    pub com: [f64; 3],
+    pub inertia: Matrix3<f64>,
+}
 
 /// ACRONYM's object density, kg/m³.
 pub const ACRONYM_DENSITY: f64 = 150.0;
@@ -89,10 +96,7 @@ mod tests {
         let v = |i: usize| [if i & 1 == 0 { lo[0] } else { hi[0] }, if i & 2 == 0 { lo[1] } else { hi[1] }, if i & 4 == 0 { lo[2] } else { hi[2] }];
         TriMesh {
             vertices: (0..8).map(v).collect(),
-            triangles: vec![
-                [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-                [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
-            ],
+            triangles: vec![[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]],
         }
     }
 

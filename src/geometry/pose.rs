@@ -19,11 +19,7 @@ pub fn poses_from_rows(values: &[f64], shape: &[usize]) -> Result<Vec<Pose>> {
     if values.len() != shape[0] * 16 {
         bail!("shape {shape:?} does not match {} values", values.len());
     }
-    values
-        .chunks_exact(16)
-        .enumerate()
-        .map(|(i, m)| pose_from_matrix(&Matrix4::from_row_slice(m)).map_err(|e| anyhow::anyhow!("grasp {i}: {e}")))
-        .collect()
+    values.chunks_exact(16).enumerate().map(|(i, m)| pose_from_matrix(&Matrix4::from_row_slice(m)).map_err(|e| anyhow::anyhow!("grasp {i}: {e}"))).collect()
 }
 
 /// Validates a homogeneous matrix and turns it into a pose.
@@ -38,10 +34,7 @@ pub fn pose_from_matrix(m: &Matrix4<f64>) -> Result<Pose> {
     let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into();
     let deviation = (r.transpose() * r - Matrix3::identity()).abs().max();
     if deviation > ORTHONORMAL_TOLERANCE || r.determinant() <= 0.0 {
-        bail!(
-            "rotation is not orthonormal (max |RᵀR − I| = {deviation:.2e}, det = {:.3}; tolerance {ORTHONORMAL_TOLERANCE:.0e})",
-            r.determinant()
-        );
+        bail!("rotation is not orthonormal (max |RᵀR − I| = {deviation:.2e}, det = {:.3}; tolerance {ORTHONORMAL_TOLERANCE:.0e})", r.determinant());
     }
     let rotation = UnitQuaternion::from_rotation_matrix(&nearest_rotation(&r));
     let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);

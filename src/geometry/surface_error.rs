@@ -20,12 +20,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::mesh::TriMesh;
 use crate::geometry::winding::WindingNumber;
-use crate::inputs::mesh::TriMesh;
 
 /// Points sampled each way.
 pub const SAMPLES: usize = 8192;
-const SEED: u64 = 0x6d6a_6772_6173_70;
+const SEED: u64 = 0x006d_6a67_7261_7370;
 /// A point this far inside another part is not on the union's surface, m.
 const INSIDE_TOLERANCE: f64 = 1e-7;
 
@@ -216,10 +216,7 @@ mod tests {
     fn cube(lo: f64, hi: f64) -> TriMesh {
         TriMesh {
             vertices: corners([lo; 3], [hi; 3]),
-            triangles: vec![
-                [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-                [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
-            ],
+            triangles: vec![[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]],
         }
     }
 

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use crate::inputs::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
 
 /// The generalized winding number of a triangle mesh, over a bounding-volume tree whose far
 /// nodes are taken as dipoles (their area-weighted normal at their area-weighted centre).

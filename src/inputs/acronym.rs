@@ -8,68 +8,47 @@ use anyhow::{Context, Result, anyhow, bail};
 use hdf5_pure::File;
 use nalgebra::Matrix3;
 
-use crate::geometry::mass::ACRONYM_DENSITY;
+use crate::geometry::mass::{ACRONYM_DENSITY, MassProperties};
 use crate::geometry::pose::{Pose, RowMajor, poses_from_rows};
 use crate::inputs::object::{MassSpec, ObjectSource};
 
-/// Mass properties of the object in the scaled mesh frame (inertia about the COM, mesh axes).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MassProperties {
-    pub mass: f64,
-    pub com: [f64; 3],
-    pub inertia: Matrix3<f64>,
-}
-
 /// Reads an ACRONYM file; `object/file` is resolved against `dataset_root`.
 pub fn read_acronym(h5_path: &Path, dataset_root: &Path) -> Result<ObjectSource> {
-        let file = open_h5(h5_path)?;
-        let ctx = |key: &str| format!("{}: {key}", h5_path.display());
-        let name = h5_path
-            .file_stem()
-            .and_then(|s| s.to_str())
-            .ok_or_else(|| anyhow!("{}: file name is not UTF-8", h5_path.display()))?
-            .to_string();
-        let class = name.split('_').next().unwrap_or(&name).to_string();
-        let mesh_rel = read_string(&file, "object/file").with_context(|| ctx("object/file"))?;
-        let mesh_path = dataset_root.join(&mesh_rel);
-        let scale = read_scalar(&file, "object/scale").with_context(|| ctx("object/scale"))?;
-        if !(scale.is_finite() && scale > 0.0) {
-            bail!("{}: object/scale is {scale}, expected a positive number", h5_path.display());
+    let file = open_h5(h5_path)?;
+    let ctx = |key: &str| format!("{}: {key}", h5_path.display());
+    let name = h5_path.file_stem().and_then(|s| s.to_str()).ok_or_else(|| anyhow!("{}: file name is not UTF-8", h5_path.display()))?.to_string();
+    let class = name.split('_').next().unwrap_or(&name).to_string();
+    let mesh_rel = read_string(&file, "object/file").with_context(|| ctx("object/file"))?;
+    let mesh_path = dataset_root.join(&mesh_rel);
+    let scale = read_scalar(&file, "object/scale").with_context(|| ctx("object/scale"))?;
+    if !(scale.is_finite() && scale > 0.0) {
+        bail!("{}: object/scale is {scale}, expected a positive number", h5_path.display());
+    }
+    let friction = if has(&file, "object/friction") { read_scalar(&file, "object/friction").with_context(|| ctx("object/friction"))? } else { 1.0 };
+    let mass_properties = read_mass_properties(&file).with_context(|| ctx("object/mass|com|inertia"))?;
+    let (rows, shape) = read_f64(&file, "grasps/transforms").with_context(|| ctx("grasps/transforms"))?;
+    let grasps = poses_from_rows(&rows, &shape).with_context(|| ctx("grasps/transforms"))?;
+    let labels = if has(&file, "grasps/qualities/flex/object_in_gripper") {
+        let labels = read_labels(&file).with_context(|| ctx("grasps/qualities/flex/object_in_gripper"))?;
+        if labels.len() != grasps.len() {
+            bail!("{}: grasps/qualities/flex/object_in_gripper has {} entries for {} grasps", h5_path.display(), labels.len(), grasps.len());
         }
-        let friction = if has(&file, "object/friction") {
-            read_scalar(&file, "object/friction").with_context(|| ctx("object/friction"))?
-        } else {
-            1.0
-        };
-        let mass_properties = read_mass_properties(&file).with_context(|| ctx("object/mass|com|inertia"))?;
-        let (rows, shape) = read_f64(&file, "grasps/transforms").with_context(|| ctx("grasps/transforms"))?;
-        let grasps = poses_from_rows(&rows, &shape).with_context(|| ctx("grasps/transforms"))?;
-        let labels = if has(&file, "grasps/qualities/flex/object_in_gripper") {
-            let labels = read_labels(&file).with_context(|| ctx("grasps/qualities/flex/object_in_gripper"))?;
-            if labels.len() != grasps.len() {
-                bail!(
-                    "{}: grasps/qualities/flex/object_in_gripper has {} entries for {} grasps",
-                    h5_path.display(),
-                    labels.len(),
-                    grasps.len()
-                );
-            }
-            Some(labels)
-        } else {
-            None
-        };
-        Ok(ObjectSource {
-            name,
-            class,
-            file: h5_path.to_path_buf(),
-            mesh_path,
-            scale,
-            friction,
-            mass: mass_properties.map_or(MassSpec::at_density(ACRONYM_DENSITY), MassSpec::given),
-            up: nalgebra::Rotation3::identity(),
-            grasps,
-            labels,
-        })
+        Some(labels)
+    } else {
+        None
+    };
+    Ok(ObjectSource {
+        name,
+        class,
+        file: h5_path.to_path_buf(),
+        mesh_path,
+        scale,
+        friction,
+        mass: mass_properties.map_or(MassSpec::at_density(ACRONYM_DENSITY), MassSpec::given),
+        up: nalgebra::Rotation3::identity(),
+        grasps,
+        labels,
+    })
 }
 
 /// What [`write_acronym_h5`] stores: the keys of an ACRONYM file mjgrasp itself produces.
@@ -143,7 +122,7 @@ const MAX_DATASET_ELEMENTS: u64 = 1 << 27;
 fn dataset(file: &File, key: &str) -> Result<hdf5_pure::Dataset> {
     let ds = file.dataset(key).map_err(|e| anyhow!("missing or unreadable dataset: {e}"))?;
     let shape = ds.shape().map_err(|e| anyhow!("unreadable shape: {e}"))?;
-    let elements = shape.iter().try_fold(1u64, |n, &d| n.checked_mul(d as u64));
+    let elements = shape.iter().try_fold(1u64, |n, &d| n.checked_mul(d));
     match elements {
         Some(n) if n <= MAX_DATASET_ELEMENTS => Ok(ds),
         _ => bail!("dataset declares shape {shape:?}, more than {MAX_DATASET_ELEMENTS} elements (corrupt file?)"),
@@ -199,9 +178,5 @@ fn read_mass_properties(file: &File) -> Result<Option<MassProperties>> {
     if !(mass.is_finite() && mass > 0.0) || com.iter().chain(&inertia).any(|v| !v.is_finite()) {
         bail!("mass {mass}, com or inertia is not a finite positive value");
     }
-    Ok(Some(MassProperties {
-        mass,
-        com: [com[0], com[1], com[2]],
-        inertia: Matrix3::from_row_slice(&inertia),
-    }))
+    Ok(Some(MassProperties { mass, com: [com[0], com[1], com[2]], inertia: Matrix3::from_row_slice(&inertia) }))
 }

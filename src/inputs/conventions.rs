@@ -10,6 +10,7 @@
 //!   convention); the confidence is kept as the score;
 //! - `pose-quat`: `[N,7]` or `[N,8]` rows `[x, y, z, qw, qx, qy, qz (, score)]` in the ACRONYM frame
 //!   (`.csv` with an optional header line, `.json` list of rows, or `.npy`).
+//!
 //! Every pose is validated as [`crate::geometry::pose::pose_from_matrix`] does.
 
 use anyhow::{Result, bail};
@@ -186,7 +187,10 @@ pub struct FrameConvention {
 const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// The named conventions: (name, gripper, rotation, translation, where it comes from).
-pub const CONVENTION_PRESETS: [(&str, &str, [[f64; 3]; 3], [f64; 3], &str); 5] = [
+/// A named convention: name, gripper, rotation, translation, where it comes from.
+pub type ConventionPreset = (&'static str, &'static str, [[f64; 3]; 3], [f64; 3], &'static str);
+
+pub const CONVENTION_PRESETS: [ConventionPreset; 5] = [
     ("acronym", "franka", IDENTITY, [0.0; 3], "ACRONYM's panda frame: origin at the flange, +z approach, fingers on ±x"),
     ("graspgen-franka-panda", "franka", IDENTITY, [0.0; 3], "GraspGen config/grippers/franka_panda.yaml: ACRONYM's frame (offset identity, depth 0.1053)"),
     (
@@ -222,10 +226,7 @@ impl FrameConvention {
         match CONVENTION_PRESETS.iter().find(|p| p.0 == text) {
             Some(&(name, gripper, rotation, translation, _)) => Ok(FrameConvention { name: name.into(), gripper: Some(gripper.into()), rotation, translation }),
             None if std::path::Path::new(text).is_file() => FrameConvention::read(std::path::Path::new(text)),
-            None => bail!(
-                "--convention {text}: neither a named convention ({}) nor a convention file",
-                CONVENTION_PRESETS.map(|p| p.0).join(", ")
-            ),
+            None => bail!("{text}: neither a named convention ({}) nor a convention file", CONVENTION_PRESETS.map(|p| p.0).join(", ")),
         }
     }
 

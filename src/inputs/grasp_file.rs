@@ -4,9 +4,9 @@
 //! - `.npz`: the array named `grasps` (else `transforms`, else the only array in the archive);
 //! - `.json`: `{"grasps": [[[4×4]], …], "scores": [..]?}` or a bare list of 4×4 matrices
 //!   (documented in docs/formats.md).
+//!
 //! Other generators' layouts are read with a [`GraspFormat`] preset ([`read_grasp_file_as`]):
-//! rows in `.npy`/`.npz`, `.csv` or `.json` (a list of rows).
-//! Every pose is validated (see [`crate::geometry::pose`]); errors name the file and the grasp.
+//! rows in `.npy`/`.npz`, `.csv` or `.json` (a list of rows). Every pose is validated (see [`crate::geometry::pose`]); errors name the file and the grasp.
 
 use std::fs::File;
 use std::io::BufReader;
@@ -107,9 +107,7 @@ fn read_npy_array(path: &Path) -> Result<ArrayD<f64>> {
     let open = || File::open(path).map(BufReader::new);
     let array = match ArrayD::<f64>::read_npy(open()?) {
         Ok(a) => a,
-        Err(_) => ArrayD::<f32>::read_npy(open()?)
-            .map_err(|e| anyhow!("not a float32/float64 .npy array: {e}"))?
-            .mapv(f64::from),
+        Err(_) => ArrayD::<f32>::read_npy(open()?).map_err(|e| anyhow!("not a float32/float64 .npy array: {e}"))?.mapv(f64::from),
     };
     Ok(array)
 }
@@ -132,10 +130,9 @@ fn read_npz_array(path: &Path) -> Result<(ArrayD<f64>, String, Option<Vec<f64>>)
         .ok_or_else(|| anyhow!("no array named `grasps` or `transforms` among {names:?}"))?;
     let array: ArrayD<f64> = match npz.by_name::<ndarray::OwnedRepr<f64>, _>(&name) {
         Ok(a) => a,
-        Err(_) => npz
-            .by_name::<ndarray::OwnedRepr<f32>, ndarray::IxDyn>(&name)
-            .map_err(|e| anyhow!("array `{name}` is not float32/float64: {e}"))?
-            .mapv(f64::from),
+        Err(_) => {
+            npz.by_name::<ndarray::OwnedRepr<f32>, ndarray::IxDyn>(&name).map_err(|e| anyhow!("array `{name}` is not float32/float64: {e}"))?.mapv(f64::from)
+        }
     };
     let scores = match pick("scores") {
         Some(n) => Some(npz.by_name::<ndarray::OwnedRepr<f64>, ndarray::Ix1>(&n).map_err(|e| anyhow!("`{n}`: {e}"))?.to_vec()),
@@ -176,14 +173,17 @@ fn rows_to_array(rows: Vec<Vec<f64>>) -> Result<ArrayD<f64>> {
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum JsonGrasps {
-    Object { grasps: Vec<[[f64; 4]; 4]>, #[serde(default)] scores: Option<Vec<f64>> },
+    Object {
+        grasps: Vec<[[f64; 4]; 4]>,
+        #[serde(default)]
+        scores: Option<Vec<f64>>,
+    },
     Bare(Vec<[[f64; 4]; 4]>),
 }
 
 fn read_json(path: &Path) -> Result<GraspSet> {
     let text = std::fs::read_to_string(path)?;
-    let parsed: JsonGrasps = serde_json::from_str(&text)
-        .map_err(|e| anyhow!("expected {{\"grasps\": [4×4 matrices]}} or a list of 4×4 matrices: {e}"))?;
+    let parsed: JsonGrasps = serde_json::from_str(&text).map_err(|e| anyhow!("expected {{\"grasps\": [4×4 matrices]}} or a list of 4×4 matrices: {e}"))?;
     let (matrices, scores) = match parsed {
         JsonGrasps::Object { grasps, scores } => (grasps, scores),
         JsonGrasps::Bare(grasps) => (grasps, None),

@@ -30,27 +30,21 @@ impl GraspSets {
         Ok(GraspSets { format, convention, files: [(crate::inputs::dataset::object_stem(object), file)].into() })
     }
 
-    /// The gripper these grasps were made for, and who says so: a grasp file that names one
-    /// (GraspGen YAML's `gripper`) or the convention's gripper. Sources that disagree are an error.
-    pub fn made_for(&self) -> Result<Option<(String, String)>> {
+    /// Which gripper these grasps say they were made for, and who says so: the convention's
+    /// gripper, and each grasp file that names one (GraspGen YAML's `gripper`).
+    pub fn gripper_claims(&self) -> Result<Vec<(String, String)>> {
         let mut claims: Vec<(String, String)> = Vec::new();
-        if let Some(gripper) = self.convention.as_ref().and_then(|c| c.gripper.clone()) {
-            claims.push((gripper, format!("convention {}", self.convention.as_ref().expect("given").name)));
+        if let Some(convention) = &self.convention
+            && let Some(gripper) = &convention.gripper
+        {
+            claims.push((gripper.clone(), format!("convention {}", convention.name)));
         }
         for file in self.files.values() {
             if let Some(gripper) = crate::inputs::grasp_file::named_gripper(file, self.format)? {
                 claims.push((gripper, file.display().to_string()));
             }
         }
-        let Some(first) = claims.first().cloned() else { return Ok(None) };
-        let same = |a: &str, b: &str| match (crate::scene::gripper::Named::find(a), crate::scene::gripper::Named::find(b)) {
-            (Some(x), Some(y)) => x == y,
-            _ => a.eq_ignore_ascii_case(b),
-        };
-        if let Some(other) = claims.iter().find(|(g, _)| !same(g, &first.0)) {
-            bail!("{} is for gripper {} but {} is for {}", first.1, first.0, other.1, other.0);
-        }
-        Ok(Some(first))
+        Ok(claims)
     }
 }
 
@@ -76,7 +70,8 @@ fn acronym() -> GraspFormat {
 /// Reads a manifest: model name → its grasp sets, files resolved and checked to exist.
 pub fn read_manifest(path: &Path) -> Result<BTreeMap<String, GraspSets>> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read manifest", path.display()))?;
-    let manifest: ManifestFile = serde_json::from_str(&text).with_context(|| format!("{}: not a manifest ({{\"models\": {{name: {{\"grasps\": {{object: file}}}}}}}})", path.display()))?;
+    let manifest: ManifestFile = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a manifest ({{\"models\": {{name: {{\"grasps\": {{object: file}}}}}}}})", path.display()))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let mut models = BTreeMap::new();
     for (name, entry) in manifest.models {
@@ -112,10 +107,8 @@ pub enum Subset {
     Classes(Vec<String>),
 }
 
-const SUBSET1_CLASSES: [&str; 15] = [
-    "Mug", "CerealBox", "WineBottle", "Plant", "Knife", "PSP", "Spoon", "Camera", "WineGlass", "Teacup", "ToyFigure", "Hat", "Book",
-    "Ring", "Hammer",
-];
+const SUBSET1_CLASSES: [&str; 15] =
+    ["Mug", "CerealBox", "WineBottle", "Plant", "Knife", "PSP", "Spoon", "Camera", "WineGlass", "Teacup", "ToyFigure", "Hat", "Book", "Ring", "Hammer"];
 
 impl Subset {
     /// `subset1`, `mugs`, or a comma-separated class list.

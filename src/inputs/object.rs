@@ -15,8 +15,8 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::Deserialize;
 
 use crate::geometry::mass::ACRONYM_DENSITY;
+use crate::geometry::mass::MassProperties;
 use crate::geometry::pose::Pose;
-use crate::inputs::acronym::MassProperties;
 use crate::inputs::grasp_file::read_grasp_file_as;
 use crate::inputs::manifest::GraspSets;
 
@@ -258,7 +258,8 @@ mod tests {
 
     #[test]
     fn each_up_axis_is_turned_to_plus_z() {
-        for (axis, v) in [("+x", Vector3::x()), ("-x", -Vector3::x()), ("+y", Vector3::y()), ("-y", -Vector3::y()), ("+z", Vector3::z()), ("-z", -Vector3::z())] {
+        for (axis, v) in [("+x", Vector3::x()), ("-x", -Vector3::x()), ("+y", Vector3::y()), ("-y", -Vector3::y()), ("+z", Vector3::z()), ("-z", -Vector3::z())]
+        {
             let turned = up_rotation(axis).unwrap() * v;
             assert!((turned - Vector3::z()).norm() < 1e-12, "{axis}: {turned}");
         }

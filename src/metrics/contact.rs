@@ -47,9 +47,8 @@ pub fn merge_nearby(contacts: &[Contact], distance: f64, angle: f64) -> Vec<Cont
     let mut merged: Vec<(Contact, f64)> = Vec::new(); // (contact, summed weight)
     for c in contacts {
         let weight = c.normal_force.max(1e-9);
-        let close = merged.iter_mut().find(|(m, _)| {
-            (m.position - c.position).norm() < distance && m.normal.angle(&c.normal) < angle && m.friction == c.friction
-        });
+        let close =
+            merged.iter_mut().find(|(m, _)| (m.position - c.position).norm() < distance && m.normal.angle(&c.normal) < angle && m.friction == c.friction);
         match close {
             Some((m, total)) => {
                 let sum = *total + weight;

@@ -88,12 +88,8 @@ fn assign(candidates: &[usize], simplices: &mut [Simplex], points: &[Vector6<f64
 /// Ridges (five vertices) of the visible facets that border a facet which is not visible: those
 /// that only one visible facet has (sorted, so facets are made in a fixed order).
 fn horizon_ridges(simplices: &[Simplex], visible: &[bool]) -> Vec<[usize; 5]> {
-    let mut ridges: Vec<[usize; 5]> = simplices
-        .iter()
-        .zip(visible)
-        .filter(|(_, v)| **v)
-        .flat_map(|(s, _)| (0..6).map(move |skip| ridge(&s.vertices, skip)))
-        .collect();
+    let mut ridges: Vec<[usize; 5]> =
+        simplices.iter().zip(visible).filter(|(_, v)| **v).flat_map(|(s, _)| (0..6).map(move |skip| ridge(&s.vertices, skip))).collect();
     ridges.sort_unstable();
     let mut horizon = Vec::new();
     let mut i = 0;
@@ -218,8 +214,7 @@ mod tests {
         let facets = convex_hull(&cross).unwrap();
         assert_eq!(facets.len(), 64);
         assert!((epsilon(&facets) - 1.0 / 6f64.sqrt()).abs() < 1e-12);
-        let cube: Vec<Vector6<f64>> =
-            (0..64).map(|bits: usize| Vector6::from_fn(|i, _| if bits >> i & 1 == 1 { 1.0 } else { -1.0 })).collect();
+        let cube: Vec<Vector6<f64>> = (0..64).map(|bits: usize| Vector6::from_fn(|i, _| if bits >> i & 1 == 1 { 1.0 } else { -1.0 })).collect();
         assert!((epsilon(&convex_hull(&cube).unwrap()) - 1.0).abs() < 1e-12);
     }
 

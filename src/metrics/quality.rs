@@ -94,8 +94,7 @@ pub fn assess(raw_contacts: &[Contact], params: &QualityParams, object_radius: f
     };
     let wrenches: Vec<Vector6<f64>> = (0..params.random_wrenches).map(|_| Vector6::from_fn(|_, _| rng.random_range(-1.0..=1.0))).collect();
     let box_size = params.published_hull_box;
-    let points: Vec<Vector6<f64>> =
-        (0..params.published_hull_points).map(|_| Vector6::from_fn(|_, _| rng.random_range(-box_size..=box_size))).collect();
+    let points: Vec<Vector6<f64>> = (0..params.published_hull_points).map(|_| Vector6::from_fn(|_, _| rng.random_range(-box_size..=box_size))).collect();
 
     let g = grasp_matrix(contacts, params.matrix, torque_length);
     let sigma = singular_values(&g);
@@ -239,7 +238,7 @@ mod tests {
     /// the same metrics: they are expressed in the object frame about the COM.
     #[test]
     fn turning_object_and_grasp_together_changes_nothing() {
-        let local = vec![
+        let local = [
             Contact { position: Vector3::new(0.03, 0.01, -0.02), normal: Vector3::new(-1.0, 0.2, 0.1).normalize(), ..antipodal(0.6, 0.005)[0] },
             Contact { position: Vector3::new(-0.03, 0.0, 0.01), normal: Vector3::new(1.0, 0.1, -0.3).normalize(), ..antipodal(0.6, 0.005)[0] },
             Contact { position: Vector3::new(0.0, 0.04, 0.0), normal: Vector3::new(0.1, -1.0, 0.0).normalize(), ..antipodal(0.6, 0.005)[0] },

@@ -89,18 +89,13 @@ impl<S> Pool<S> {
 /// An error of the sink stops the handing out of work and is returned once the workers are done.
 pub fn run<J: Job>(job: &J, objects: usize, workers: usize, sink: &mut impl Sink<J>) -> Result<()> {
     let workers = workers.max(1);
-    let pool = Pool {
-        state: Mutex::new(State { schedule: Schedule::new(objects, Limits::for_workers(workers)), live: HashMap::new() }),
-        changed: Condvar::new(),
-    };
+    let pool =
+        Pool { state: Mutex::new(State { schedule: Schedule::new(objects, Limits::for_workers(workers)), live: HashMap::new() }), changed: Condvar::new() };
     let (tx, rx) = channel();
     std::thread::scope(|scope| {
         for k in 0..workers {
             let (tx, pool) = (tx.clone(), &pool);
-            std::thread::Builder::new()
-                .name(format!("mjgrasp-worker-{k}"))
-                .spawn_scoped(scope, move || work(job, pool, tx))
-                .expect("spawn a worker thread");
+            std::thread::Builder::new().name(format!("mjgrasp-worker-{k}")).spawn_scoped(scope, move || work(job, pool, tx)).expect("spawn a worker thread");
         }
         drop(tx);
         let mut order = InOrder::default();
@@ -147,7 +142,7 @@ fn work<J: Job>(job: &J, pool: &Pool<J::Shared>, tx: Sender<Message<J::Info, J::
         let (task, shared) = {
             let mut state = pool.lock();
             loop {
-                match state.schedule.next() {
+                match state.schedule.next_task() {
                     Task::Wait => state = pool.changed.wait(state).expect("pipeline state lock"),
                     task @ Task::Run { object, .. } => break (task, Some(Arc::clone(&state.live[&object].0))),
                     task => break (task, None),

@@ -68,7 +68,7 @@ pub fn pipeline(objects: &[ObjectTimes], workers: usize) -> Prediction {
     let (mut idle, mut now, mut sequence, mut next_to_write) = (workers, 0.0, 0, 0);
     loop {
         while idle > 0 {
-            let (seconds, finish) = match schedule.next() {
+            let (seconds, finish) = match schedule.next_task() {
                 Task::Prepare(o) => (objects[o].prepare_seconds, Finish::Prepared(o)),
                 Task::Run { object, item } => (objects[object].grasp_seconds[item], Finish::Item(object)),
                 Task::Wait | Task::Finished => break,

@@ -34,7 +34,10 @@ impl Limits {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Task {
     Prepare(usize),
-    Run { object: usize, item: usize },
+    Run {
+        object: usize,
+        item: usize,
+    },
     /// Nothing to do now; something will come (a preparation finishing, the window moving).
     Wait,
     /// Nothing will come: the worker can stop.
@@ -68,7 +71,7 @@ impl Schedule {
         Schedule { limits, objects, next_to_prepare: 0, preparing: 0, runnable: VecDeque::new(), oldest_unwritten: 0, stopped: false }
     }
 
-    pub fn next(&mut self) -> Task {
+    pub fn next_task(&mut self) -> Task {
         if self.stopped {
             return Task::Finished;
         }
@@ -129,46 +132,46 @@ mod tests {
     #[test]
     fn prepares_ahead_then_runs_items_in_object_order() {
         let mut s = Schedule::new(3, Limits { ahead: 1, window: 8 });
-        assert_eq!(s.next(), Task::Prepare(0));
+        assert_eq!(s.next_task(), Task::Prepare(0));
         // Nothing runnable: an idle worker prepares rather than waits.
-        assert_eq!(s.next(), Task::Prepare(1));
+        assert_eq!(s.next_task(), Task::Prepare(1));
         s.prepared(1, 1);
         s.prepared(0, 2);
-        assert_eq!(s.next(), Task::Run { object: 0, item: 0 });
-        assert_eq!(s.next(), Task::Run { object: 0, item: 1 });
+        assert_eq!(s.next_task(), Task::Run { object: 0, item: 0 });
+        assert_eq!(s.next_task(), Task::Run { object: 0, item: 1 });
         // Object 1 is the one object ahead: run it before preparing more.
-        assert_eq!(s.next(), Task::Run { object: 1, item: 0 });
-        assert_eq!(s.next(), Task::Prepare(2));
+        assert_eq!(s.next_task(), Task::Run { object: 1, item: 0 });
+        assert_eq!(s.next_task(), Task::Prepare(2));
     }
 
     #[test]
     fn the_window_holds_back_objects_until_the_oldest_is_written() {
         let mut s = Schedule::new(4, Limits { ahead: 4, window: 2 });
-        assert_eq!(s.next(), Task::Prepare(0));
-        assert_eq!(s.next(), Task::Prepare(1));
-        assert_eq!(s.next(), Task::Wait, "object 2 lies outside the window");
+        assert_eq!(s.next_task(), Task::Prepare(0));
+        assert_eq!(s.next_task(), Task::Prepare(1));
+        assert_eq!(s.next_task(), Task::Wait, "object 2 lies outside the window");
         s.prepared(0, 0);
         s.prepared(1, 0);
-        assert_eq!(s.next(), Task::Wait);
+        assert_eq!(s.next_task(), Task::Wait);
         s.written(0);
-        assert_eq!(s.next(), Task::Prepare(2));
+        assert_eq!(s.next_task(), Task::Prepare(2));
         s.written(1);
-        assert_eq!(s.next(), Task::Prepare(3));
+        assert_eq!(s.next_task(), Task::Prepare(3));
         s.prepared(2, 0);
         s.prepared(3, 0);
-        assert_eq!(s.next(), Task::Finished);
+        assert_eq!(s.next_task(), Task::Finished);
     }
 
     #[test]
     fn an_abandoned_object_hands_out_nothing_more_and_stop_ends_everything() {
         let mut s = Schedule::new(2, Limits { ahead: 2, window: 4 });
-        assert_eq!(s.next(), Task::Prepare(0));
+        assert_eq!(s.next_task(), Task::Prepare(0));
         s.prepared(0, 3);
-        assert_eq!(s.next(), Task::Prepare(1));
-        assert_eq!(s.next(), Task::Run { object: 0, item: 0 });
+        assert_eq!(s.next_task(), Task::Prepare(1));
+        assert_eq!(s.next_task(), Task::Run { object: 0, item: 0 });
         s.abandon(0);
-        assert_eq!(s.next(), Task::Wait, "object 1 is still being prepared");
+        assert_eq!(s.next_task(), Task::Wait, "object 1 is still being prepared");
         s.stop();
-        assert_eq!(s.next(), Task::Finished);
+        assert_eq!(s.next_task(), Task::Finished);
     }
 }

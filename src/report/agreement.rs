@@ -49,14 +49,9 @@ impl Confusion {
         }
         let positives = self.true_positive + self.false_negative;
         let negatives = self.true_negative + self.false_positive;
-        let balanced_accuracy = (positives > 0 && negatives > 0).then(|| {
-            0.5 * (self.true_positive as f64 / positives as f64 + self.true_negative as f64 / negatives as f64)
-        });
-        Some(Agreement {
-            confusion: *self,
-            accuracy: (self.true_positive + self.true_negative) as f64 / total as f64,
-            balanced_accuracy,
-        })
+        let balanced_accuracy =
+            (positives > 0 && negatives > 0).then(|| 0.5 * (self.true_positive as f64 / positives as f64 + self.true_negative as f64 / negatives as f64));
+        Some(Agreement { confusion: *self, accuracy: (self.true_positive + self.true_negative) as f64 / total as f64, balanced_accuracy })
     }
 }
 

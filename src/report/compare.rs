@@ -62,8 +62,8 @@ fn read_verdicts(path: &Path, mut each: impl FnMut(Verdict)) -> Result<()> {
         if line.trim().is_empty() {
             continue;
         }
-        let verdict: Verdict = serde_json::from_str(&line)
-            .with_context(|| format!("{}: line {} lacks object, grasp_index or success", path.display(), i + 1))?;
+        let verdict: Verdict =
+            serde_json::from_str(&line).with_context(|| format!("{}: line {} lacks object, grasp_index or success", path.display(), i + 1))?;
         each(verdict);
     }
     Ok(())

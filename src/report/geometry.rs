@@ -43,13 +43,35 @@ pub fn write_geometry_tables(summaries: &[RunSummary], out: &Path) -> Result<Vec
     let mut md = String::from(
         "| decomposition | object | parts | hull/mesh volume | excess p50 / p95 / max (mm) | > 1 mm | missing p50 / p95 / max (mm) | > 1 mm |\n|---|---|---|---|---|---|---|---|\n",
     );
-    let mut csv = String::from("decomposition,object,parts,hull_volume_ratio,excess_p50_mm,excess_p95_mm,excess_max_mm,excess_beyond_1mm,missing_p50_mm,missing_p95_mm,missing_max_mm,missing_beyond_1mm\n");
+    let mut csv = String::from(
+        "decomposition,object,parts,hull_volume_ratio,excess_p50_mm,excess_p95_mm,excess_max_mm,excess_beyond_1mm,missing_p50_mm,missing_p95_mm,missing_max_mm,missing_beyond_1mm\n",
+    );
     let figures = |d: Option<Distances>| d.map_or("–".to_string(), |d| format!("{:.2} / {:.2} / {:.1}", d.p50_mm, d.p95_mm, d.max_mm));
     let share = |d: Option<Distances>| d.map_or("–".to_string(), |d| format!("{:.1} %", 100.0 * d.beyond_1mm));
     let numbers = |d: Option<Distances>| d.map_or(",,,".to_string(), |d| format!("{},{},{},{}", d.p50_mm, d.p95_mm, d.max_mm, d.beyond_1mm));
     for r in &rows {
-        let _ = writeln!(md, "| `{}` | {} | {} | {:.3} | {} | {} | {} | {} |", r.decomposition, r.object, r.parts, r.volume_ratio, figures(r.excess), share(r.excess), figures(r.missing), share(r.missing));
-        let _ = writeln!(csv, "\"{}\",\"{}\",{},{},{},{}", r.decomposition.replace('"', "\"\""), r.object, r.parts, r.volume_ratio, numbers(r.excess), numbers(r.missing));
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} | {:.3} | {} | {} | {} | {} |",
+            r.decomposition,
+            r.object,
+            r.parts,
+            r.volume_ratio,
+            figures(r.excess),
+            share(r.excess),
+            figures(r.missing),
+            share(r.missing)
+        );
+        let _ = writeln!(
+            csv,
+            "\"{}\",\"{}\",{},{},{},{}",
+            r.decomposition.replace('"', "\"\""),
+            r.object,
+            r.parts,
+            r.volume_ratio,
+            numbers(r.excess),
+            numbers(r.missing)
+        );
     }
     let written = [(out.join("geometry.md"), md), (out.join("geometry.csv"), csv)];
     for (path, text) in &written {

@@ -45,12 +45,8 @@ pub struct RecordWriter {
 impl RecordWriter {
     /// Opens `path` for appending after its first `keep` bytes (dropping a torn last line).
     pub fn resume(path: &Path, keep: u64) -> Result<Self> {
-        let file = OpenOptions::new()
-            .create(true)
-            .write(true)
-            .truncate(false)
-            .open(path)
-            .with_context(|| format!("{}: cannot open for writing", path.display()))?;
+        let file =
+            OpenOptions::new().create(true).write(true).truncate(false).open(path).with_context(|| format!("{}: cannot open for writing", path.display()))?;
         file.set_len(keep).with_context(|| format!("{}: cannot truncate", path.display()))?;
         let file = OpenOptions::new().append(true).open(path).with_context(|| format!("{}: cannot append", path.display()))?;
         Ok(Self { out: BufWriter::new(file) })

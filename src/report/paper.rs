@@ -175,7 +175,8 @@ impl TableExport for Csv {
 
     /// Plain numbers (fractions), empty where not measured.
     fn render(&self, rows: &[ModelRow]) -> Result<String> {
-        let mut out = String::from("model,protocol,objects,grasps,success,robust_absolute,robust_relative,fc_absolute,fc_relative,emd_mean,emd_std,emd_dataset_mean\n");
+        let mut out =
+            String::from("model,protocol,objects,grasps,success,robust_absolute,robust_relative,fc_absolute,fc_relative,emd_mean,emd_std,emd_dataset_mean\n");
         let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
         for r in rows {
             let quoted = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));

@@ -31,10 +31,11 @@ impl PlotData {
             emd.push(summary.objects.iter().filter_map(|o| o.emd.as_ref().map(|e| (o.object.clone(), e.to_dataset.mean, e.dataset_baseline.mean))).collect());
             let mut points = Vec::new();
             crate::report::jsonl::for_each_record(&run.dir.join(crate::report::RESULTS_FILE), |r, _| {
-                if let (true, Some(q)) = (r.success, &r.quality) {
-                    if q.sigma_min > 0.0 && q.wrench_space_volume > 0.0 {
-                        points.push((q.sigma_min, q.wrench_space_volume));
-                    }
+                if let (true, Some(q)) = (r.success, &r.quality)
+                    && q.sigma_min > 0.0
+                    && q.wrench_space_volume > 0.0
+                {
+                    points.push((q.sigma_min, q.wrench_space_volume));
                 }
                 Ok(())
             })?;
@@ -140,9 +141,7 @@ where
         .map_err(err)?;
     for (i, objects) in data.emd.iter().enumerate() {
         let spread = |k: usize| i as f64 + 0.3 * ((k as f64 + 0.5) / objects.len().max(1) as f64 - 0.5);
-        chart
-            .draw_series(objects.iter().enumerate().map(|(k, (_, emd, _))| Circle::new((spread(k), *emd), 5, colour(i).filled())))
-            .map_err(err)?;
+        chart.draw_series(objects.iter().enumerate().map(|(k, (_, emd, _))| Circle::new((spread(k), *emd), 5, colour(i).filled()))).map_err(err)?;
         chart.draw_series(objects.iter().enumerate().map(|(k, (_, _, base))| Cross::new((spread(k), *base), 4, BLACK))).map_err(err)?;
     }
     Ok(true)

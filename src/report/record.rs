@@ -37,8 +37,12 @@ pub struct GraspRecord {
     #[serde(default)]
     pub quality: Option<GraspQuality>,
     pub steps: u64,
+    /// The preset's name, or `custom:<name>` for a protocol that is not a preset as defined.
     pub protocol: String,
     pub protocol_version: u32,
+    /// A custom protocol's content hash ([`crate::protocol::ProtocolId`]); absent for a preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub protocol_hash: Option<String>,
     pub seed: u64,
     pub mjgrasp_version: String,
     pub mujoco_version: String,
@@ -74,6 +78,7 @@ impl GraspRecord {
             steps: outcome.steps,
             protocol: context.protocol.clone(),
             protocol_version: context.protocol_version,
+            protocol_hash: context.protocol_hash.clone(),
             seed: context.seed,
             mjgrasp_version: crate::VERSION.into(),
             mujoco_version: crate::MUJOCO_VERSION.into(),
@@ -87,5 +92,6 @@ pub struct RecordContext {
     pub class: String,
     pub protocol: String,
     pub protocol_version: u32,
+    pub protocol_hash: Option<String>,
     pub seed: u64,
 }

@@ -10,13 +10,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::decomposition::DecompositionParams;
 use crate::metrics::emd::{EmdParams, EmdStats};
-use crate::scene::gripper::GripperInfo;
 use crate::object::GeometryStats;
+use crate::outcome::Outcome;
+use crate::protocol::{Protocol, ProtocolId};
 use crate::report::agreement::{Agreement, Confusion};
 use crate::report::record::GraspRecord;
 use crate::report::timings::RunTiming;
+use crate::scene::gripper::GripperInfo;
 use crate::shard::Shard;
-use crate::sim::protocol::Protocol;
 
 pub const SUMMARY_SCHEMA: &str = "mjgrasp.summary/1";
 
@@ -95,6 +96,9 @@ pub struct RunSummary {
     pub mujoco_version: String,
     pub seed: u64,
     pub protocol: Protocol,
+    /// What the protocol is: a preset as defined, or custom with its hash (absent before 0.3).
+    #[serde(default)]
+    pub protocol_id: Option<ProtocolId>,
     pub gripper: GripperInfo,
     #[serde(deserialize_with = "crate::geometry::decomposition::deserialize_compat")]
     pub decomposition: DecompositionParams,
@@ -220,7 +224,7 @@ fn median(mut values: Vec<f64>) -> Option<f64> {
     }
     values.sort_by(f64::total_cmp);
     let mid = values.len() / 2;
-    Some(if values.len() % 2 == 0 { (values[mid - 1] + values[mid]) / 2.0 } else { values[mid] })
+    Some(if values.len().is_multiple_of(2) { (values[mid - 1] + values[mid]) / 2.0 } else { values[mid] })
 }
 
 impl RunSummary {
@@ -229,14 +233,20 @@ impl RunSummary {
         crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(self)?)
     }
 
+    /// Whether every object given was evaluated, some, or none.
+    pub fn outcome(&self) -> Outcome {
+        Outcome::of(self.objects.len() + self.errors.len(), self.errors.len())
+    }
+
+    /// `lift v2`, or `custom:lift v2 #…` for a protocol that is not a preset as defined.
+    pub fn protocol_label(&self) -> String {
+        self.protocol_id.as_ref().map_or_else(|| format!("{} v{}", self.protocol.name, self.protocol.version), ProtocolId::label)
+    }
+
     /// A few lines for the terminal.
     pub fn human(&self) -> String {
         let mut out = String::new();
-        let _ = writeln!(
-            out,
-            "protocol {} v{} · seed {} · mjgrasp {} · MuJoCo {}",
-            self.protocol.name, self.protocol.version, self.seed, self.mjgrasp_version, self.mujoco_version
-        );
+        let _ = writeln!(out, "protocol {} · seed {} · mjgrasp {} · MuJoCo {}", self.protocol_label(), self.seed, self.mjgrasp_version, self.mujoco_version);
         let _ = writeln!(out, "{:<58} {:>6} {:>8} {:>9} {:>6} {:>10}", "object", "grasps", "success", "bal.acc.", "parts", "excess p95");
         let line = |name: &str, t: &Tally, geometry: Option<&GeometryStats>| {
             let bal = t.agreement.and_then(|a| a.balanced_accuracy).map_or("-".to_string(), |b| format!("{b:.3}"));
@@ -254,22 +264,25 @@ impl RunSummary {
         for e in &self.errors {
             let _ = writeln!(out, "error: {}: {}", e.object, e.error);
         }
+        match self.outcome() {
+            Outcome::Complete => {}
+            Outcome::Partial => {
+                let _ = writeln!(out, "{} of {} objects failed: the others' results are kept", self.errors.len(), self.errors.len() + self.objects.len());
+            }
+            Outcome::Nothing => {
+                let _ = writeln!(out, "nothing evaluated: every object failed");
+            }
+        }
         if let Some(t) = &self.timing {
-            let _ = writeln!(
-                out,
-                "wall {:.1} s · CPU {:.1} s · {} threads · utilisation {:.2}",
-                t.wall_seconds, t.cpu_seconds, t.threads, t.utilisation
-            );
+            let _ = writeln!(out, "wall {:.1} s · CPU {:.1} s · {} threads · utilisation {:.2}", t.wall_seconds, t.cpu_seconds, t.threads, t.utilisation);
         }
         out
     }
 
     /// The thesis's Table 3.1 columns (percentages), per object and pooled.
     fn thesis_table(&self) -> String {
-        let mut out = format!(
-            "\n{:<58} {:>8} {:>10} {:>10} {:>8} {:>8} {:>13}\n",
-            "object", "success", "robust abs", "robust rel", "FC abs", "FC rel", "FC publ. rel"
-        );
+        let mut out =
+            format!("\n{:<58} {:>8} {:>10} {:>10} {:>8} {:>8} {:>13}\n", "object", "success", "robust abs", "robust rel", "FC abs", "FC rel", "FC publ. rel");
         let pct = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
         let row = |name: &str, t: &Tally| {
             let (r, f) = (t.robustness.as_ref(), t.force_closure.as_ref());

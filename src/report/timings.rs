@@ -210,7 +210,8 @@ mod tests {
         for row in [grasp(1, 2.0), grasp(0, 3.0)] {
             w.write(&row).unwrap();
         }
-        let object = ObjectTiming { object: "a".into(), read_seconds: 0.5, decomposition_seconds: 4.0, decomposition_cached: false, compile_seconds: 0.5, grasps: 2 };
+        let object =
+            ObjectTiming { object: "a".into(), read_seconds: 0.5, decomposition_seconds: 4.0, decomposition_cached: false, compile_seconds: 0.5, grasps: 2 };
         w.write(&TimingRow::Object(object)).unwrap();
         w.flush().unwrap();
         let times = read_timings(&path).unwrap();

@@ -6,18 +6,17 @@
 //! hand and fingers are gravity-compensated anyway, and protocols that want gravity apply m·g at
 //! the object's COM through `xfrc_applied`, which keeps one compiled model valid for every stage.
 
-pub mod export;
 pub mod gripper;
 pub mod names;
 
 use std::fmt::Write;
 
 use crate::geometry::decomposition::Decomposition;
+use crate::geometry::mass::MassProperties;
 use crate::geometry::pose::{Pose, mj_quat};
-use crate::inputs::acronym::MassProperties;
-use crate::sim::physics::FingerDrive;
+use crate::protocol::Protocol;
+use crate::protocol::physics::FingerDrive;
 use crate::scene::gripper::Gripper;
-use crate::sim::protocol::Protocol;
 
 /// The object as the simulator sees it.
 pub struct ObjectModel<'a> {
@@ -80,11 +79,7 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
     let _ = writeln!(xml, "  </asset>\n  <worldbody>");
     let _ = writeln!(xml, r#"    <light pos="0 0 1.5" dir="0 0 -1" directional="true"/>"#);
     let _ = writeln!(xml, r#"    <body name="{}" mocap="true" pos="{pos}" quat="{quat}"/>"#, names::TARGET);
-    let hand = gripper
-        .body_template()
-        .replace("@HAND_POS@", &pos)
-        .replace("@HAND_QUAT@", &quat)
-        .replace("@FINGER_DAMPING@", &p.finger_damping.to_string());
+    let hand = gripper.body_template().replace("@HAND_POS@", &pos).replace("@HAND_QUAT@", &quat).replace("@FINGER_DAMPING@", &p.finger_damping.to_string());
     for line in hand.trim().lines() {
         let _ = writeln!(xml, "    {line}");
     }
@@ -113,10 +108,9 @@ fn finger_actuators(protocol: &Protocol) -> String {
         .iter()
         .map(|finger| match protocol.physics.finger_drive {
             FingerDrive::Motor => format!("    <motor name=\"{finger}\" joint=\"{finger}\" ctrlrange=\"-{fmax} {fmax}\"/>\n"),
-            FingerDrive::ForceLimitedPosition { kp, .. } => format!(
-                "    <position name=\"{finger}\" joint=\"{finger}\" kp=\"{kp}\" forcerange=\"-{f} {f}\"/>\n",
-                f = protocol.grip_force
-            ),
+            FingerDrive::ForceLimitedPosition { kp, .. } => {
+                format!("    <position name=\"{finger}\" joint=\"{finger}\" kp=\"{kp}\" forcerange=\"-{f} {f}\"/>\n", f = protocol.grip_force)
+            }
         })
         .collect()
 }
@@ -131,16 +125,22 @@ fn write_object_body(xml: &mut String, object: &ObjectModel, density: Option<f64
     let _ = writeln!(
         xml,
         r#"      <inertial pos="{} {} {}" mass="{}" fullinertia="{} {} {} {} {} {}"/>"#,
-        m.com[0], m.com[1], m.com[2], m.mass * scale, i[(0, 0)], i[(1, 1)], i[(2, 2)], i[(0, 1)], i[(0, 2)], i[(1, 2)]
+        m.com[0],
+        m.com[1],
+        m.com[2],
+        m.mass * scale,
+        i[(0, 0)],
+        i[(1, 1)],
+        i[(2, 2)],
+        i[(0, 1)],
+        i[(0, 2)],
+        i[(1, 2)]
     );
     for k in 0..object.hulls.hulls.len() {
         let _ = writeln!(xml, r#"      <geom name="hull{k}" class="object" mesh="hull{k}"/>"#);
     }
     if object.visual_mesh_file.is_some() {
-        let _ = writeln!(
-            xml,
-            r#"      <geom name="visual" type="mesh" mesh="visual" contype="0" conaffinity="0" group="2" rgba="0.9 0.9 0.9 0.4"/>"#
-        );
+        let _ = writeln!(xml, r#"      <geom name="visual" type="mesh" mesh="visual" contype="0" conaffinity="0" group="2" rgba="0.9 0.9 0.9 0.4"/>"#);
     }
     let _ = writeln!(xml, "    </body>");
 }

@@ -79,9 +79,7 @@ pub fn release_freed_memory() {
 
 impl Ids {
     fn find(model: &MjModel) -> Result<Self> {
-        let id = |kind: MjtObjBase, name: &str| {
-            model.name_to_id(kind, name).ok_or_else(|| anyhow!("scene has no {kind:?} named {name}"))
-        };
+        let id = |kind: MjtObjBase, name: &str| model.name_to_id(kind, name).ok_or_else(|| anyhow!("scene has no {kind:?} named {name}"));
         let body = |name| id(MjtObjBase::mjOBJ_BODY, name);
         let joint = |name| id(MjtObjBase::mjOBJ_JOINT, name);
         let qpos = |j: usize| model.jnt_qposadr()[j] as usize;
@@ -100,10 +98,7 @@ impl Ids {
             object_qpos: qpos(object_free),
             finger_qpos: fingers.map(qpos),
             finger_dof: fingers.map(dof),
-            actuators: [
-                id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_LEFT)?,
-                id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_RIGHT)?,
-            ],
+            actuators: [id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_LEFT)?, id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_RIGHT)?],
             mocap: model.body_mocapid()[target] as usize,
             tcp: Vector3::new(tcp[0], tcp[1], tcp[2]),
         })

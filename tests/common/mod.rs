@@ -12,12 +12,16 @@ pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// The ACRONYM dev set: $MJGRASP_ACRONYM, else ../shared/acronym beside the repository.
+/// The ACRONYM dev set: $MJGRASP_ACRONYM, else ../shared/acronym beside the repository. Tests
+/// that need it skip without it on a developer's machine; under CI (`CI=true`), where the data
+/// is always laid beside the clone, its absence fails them instead of letting them pass unrun.
 pub fn acronym_root() -> Option<PathBuf> {
-    let root = std::env::var_os("MJGRASP_ACRONYM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
-    root.join("grasps").is_dir().then_some(root)
+    let root = std::env::var_os("MJGRASP_ACRONYM").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
+    let found = root.join("grasps").is_dir();
+    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true but the ACRONYM dev set is not at {} (set MJGRASP_ACRONYM)", root.display());
+    }
+    found.then_some(root)
 }
 
 pub const MUG: &str = "Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903";
@@ -38,9 +42,5 @@ pub fn summary_without_timing(dir: &Path) -> serde_json::Value {
 }
 
 pub fn read_jsonl(path: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(path)
-        .expect("results file")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("JSON line"))
-        .collect()
+    std::fs::read_to_string(path).expect("results file").lines().map(|l| serde_json::from_str(l).expect("JSON line")).collect()
 }

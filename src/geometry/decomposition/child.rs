@@ -13,7 +13,7 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use super::{DecompositionParams, Parts, check_parts, decompose_and_measure};
-use crate::inputs::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
 
 #[derive(Serialize, Deserialize)]
 struct Request {
@@ -43,9 +43,7 @@ pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &Decom
             Ok(())
         });
     }
-    let output = command
-        .output()
-        .with_context(|| format!("cannot start the decomposition worker {}", program.display()))?;
+    let output = command.output().with_context(|| format!("cannot start the decomposition worker {}", program.display()))?;
     if !output.status.success() {
         let how = match (output.status.code(), output.status.signal()) {
             (_, Some(signal)) => format!("died from signal {signal}{}", signal_name(signal)),

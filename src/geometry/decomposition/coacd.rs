@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 
-use crate::inputs::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
 
 /// The wheel's library beside its bundled OpenMP (`$ORIGIN/../coacd.libs`).
 const FETCHED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/third_party/coacd/coacd/lib_coacd.so");
@@ -67,6 +67,33 @@ impl Default for CoacdParams {
             merge: true,
             max_hull_vertices: None,
             seed: 0,
+        }
+    }
+}
+
+impl CoacdParams {
+    /// Ranges CoACD works in; `prefix` places the keys in their settings' JSON.
+    pub fn check(&self, prefix: &str) -> Result<(), super::OutOfRange> {
+        let out = |key: &str, value: String, rule| Err((format!("{prefix}{key}"), value, rule));
+        if !(self.threshold.is_finite() && self.threshold > 0.0 && self.threshold <= 1.0) {
+            return out("threshold", self.threshold.to_string(), "must be between 0 (exclusive) and 1");
+        }
+        let counts = [
+            ("preprocess_resolution", self.preprocess_resolution),
+            ("sample_resolution", self.sample_resolution),
+            ("mcts_nodes", self.mcts_nodes),
+            ("mcts_iterations", self.mcts_iterations),
+            ("mcts_max_depth", self.mcts_max_depth),
+        ];
+        if let Some((key, _)) = counts.iter().find(|(_, v)| *v == 0) {
+            return out(key, "0".into(), "must be at least 1");
+        }
+        if self.max_hulls == Some(0) {
+            return out("max_hulls", "0".into(), "must be at least 1");
+        }
+        match self.max_hull_vertices {
+            Some(n) if n < 4 => out("max_hull_vertices", n.to_string(), "must be at least 4 (a solid part)"),
+            _ => Ok(()),
         }
     }
 }
@@ -134,13 +161,8 @@ pub fn decompose(mesh: &TriMesh, params: &CoacdParams) -> Result<Vec<Vec<[f64; 3
     }
     let library = library()?;
     // SAFETY: the library is CoACD 1.0.14's; the symbols are declared with its signatures.
-    let (run, free, set_log_level) = unsafe {
-        (
-            library.get::<Run>(b"CoACD_run\0")?,
-            library.get::<Free>(b"CoACD_freeMeshArray\0")?,
-            library.get::<SetLogLevel>(b"CoACD_setLogLevel\0")?,
-        )
-    };
+    let (run, free, set_log_level) =
+        unsafe { (library.get::<Run>(b"CoACD_run\0")?, library.get::<Free>(b"CoACD_freeMeshArray\0")?, library.get::<SetLogLevel>(b"CoACD_setLogLevel\0")?) };
     let mut vertices: Vec<f64> = mesh.vertices.iter().flatten().copied().collect();
     let mut triangles: Vec<i32> = mesh.triangles.iter().flatten().map(|&i| i as i32).collect();
     let input = CoacdMesh {

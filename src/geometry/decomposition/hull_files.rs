@@ -10,8 +10,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 
 use super::{Decomposition, DecompositionParams, Parts, hull_volume};
+use crate::geometry::mesh::TriMesh;
 use crate::geometry::surface_error::SurfaceError;
-use crate::inputs::mesh::TriMesh;
 
 pub const INDEX: &str = "hulls.json";
 const INDEX_FORMAT: &str = "mjgrasp.hull-files/1";
@@ -113,11 +113,9 @@ mod tests {
     fn parts_written_read_back_bit_for_bit() {
         let dir = tempfile::tempdir().unwrap();
         let hull = vec![[0.1, 0.2, 0.3], [0.1 + 1e-17, 0.0, 0.0], [1.0 / 3.0, 0.05, 0.0], [0.0, 0.0, 0.07], [0.02, 0.02, 0.02]];
-        let mesh = crate::inputs::mesh::TriMesh {
-            vertices: hull[..4].to_vec(),
-            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
-        };
-        let parts = Parts { error: crate::geometry::surface_error::surface_error(&mesh, std::slice::from_ref(&hull)), hulls: Decomposition { hulls: vec![hull] } };
+        let mesh = crate::geometry::mesh::TriMesh { vertices: hull[..4].to_vec(), triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]] };
+        let parts =
+            Parts { error: crate::geometry::surface_error::surface_error(&mesh, std::slice::from_ref(&hull)), hulls: Decomposition { hulls: vec![hull] } };
         write_parts(dir.path(), "thing", &DecompositionParams::default(), &parts).unwrap();
         assert_eq!(read_parts(dir.path()).unwrap(), parts.hulls);
         // Without the index, the OBJ files alone.

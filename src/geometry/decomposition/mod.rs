@@ -20,8 +20,8 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use crate::geometry::cache::HullCache;
+use crate::geometry::mesh::TriMesh;
 use crate::geometry::surface_error::{SurfaceError, surface_error};
-use crate::inputs::mesh::TriMesh;
 
 pub use coacd::{CoacdParams, Preprocess};
 pub use vhacd::VhacdParams;
@@ -35,7 +35,9 @@ pub enum DecompositionParams {
     /// V-HACD, and CoACD for an object whose V-HACD parts miss the error target.
     Auto(AutoParams),
     /// Parts read from `DIR/<object>/` (`mjgrasp hulls` writes them; another tool may).
-    Given { dir: PathBuf },
+    Given {
+        dir: PathBuf,
+    },
 }
 
 /// `auto`: the parts of V-HACD when their excess p95 (docs/geometry.md) is within the target,
@@ -78,7 +80,26 @@ pub fn deserialize_compat<'de, D: serde::Deserializer<'de>>(deserializer: D) -> 
     })
 }
 
+/// A setting out of its range: the key's path in the settings' JSON, its value, the rule.
+pub type OutOfRange = (String, String, &'static str);
+
 impl DecompositionParams {
+    /// Every value within what its backend accepts.
+    pub fn check(&self) -> Result<(), OutOfRange> {
+        match self {
+            DecompositionParams::Vhacd(v) => v.check(""),
+            DecompositionParams::Coacd(c) => c.check(""),
+            DecompositionParams::Auto(a) => {
+                if !(a.target_excess_p95_mm.is_finite() && a.target_excess_p95_mm > 0.0) {
+                    return Err(("target_excess_p95_mm".into(), a.target_excess_p95_mm.to_string(), "must be a positive number of mm"));
+                }
+                a.vhacd.check("vhacd.")?;
+                a.coacd.check("coacd.")
+            }
+            DecompositionParams::Given { .. } => Ok(()),
+        }
+    }
+
     pub fn backend(&self) -> &'static str {
         match self {
             DecompositionParams::Vhacd(_) => "vhacd",

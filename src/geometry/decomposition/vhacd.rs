@@ -6,7 +6,7 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::transformation::vhacd::{VHACD, VHACDParameters};
 use serde::{Deserialize, Serialize};
 
-use crate::inputs::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
 
 /// Keys left out (of a protocol-style JSON, a Python dict) take their defaults.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -28,18 +28,26 @@ impl Default for VhacdParams {
     }
 }
 
+impl VhacdParams {
+    /// Ranges parry's V-HACD works in; `prefix` places the keys in their settings' JSON.
+    pub fn check(&self, prefix: &str) -> Result<(), super::OutOfRange> {
+        let out = |key: &str, value: String, rule| Err((format!("{prefix}{key}"), value, rule));
+        if !(8..=1024).contains(&self.resolution) {
+            return out("resolution", self.resolution.to_string(), "must be between 8 and 1024 voxels");
+        }
+        if !(self.concavity.is_finite() && self.concavity > 0.0 && self.concavity < 1.0) {
+            return out("concavity", self.concavity.to_string(), "must be a fraction between 0 and 1");
+        }
+        if self.max_hulls == 0 {
+            return out("max_hulls", "0".into(), "must be at least 1");
+        }
+        Ok(())
+    }
+}
+
 pub fn decompose(mesh: &TriMesh, params: &VhacdParams) -> Result<Vec<Vec<[f64; 3]>>> {
     let points: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v[0], v[1], v[2])).collect();
-    let vhacd_params = VHACDParameters {
-        resolution: params.resolution,
-        concavity: params.concavity,
-        max_convex_hulls: params.max_hulls,
-        ..Default::default()
-    };
+    let vhacd_params = VHACDParameters { resolution: params.resolution, concavity: params.concavity, max_convex_hulls: params.max_hulls, ..Default::default() };
     let vhacd = VHACD::decompose(&vhacd_params, &points, &mesh.triangles, true);
-    Ok(vhacd
-        .compute_exact_convex_hulls(&points, &mesh.triangles)
-        .into_iter()
-        .map(|(vertices, _)| vertices.iter().map(|p| [p.x, p.y, p.z]).collect())
-        .collect())
+    Ok(vhacd.compute_exact_convex_hulls(&points, &mesh.triangles).into_iter().map(|(vertices, _)| vertices.iter().map(|p| [p.x, p.y, p.z]).collect()).collect())
 }

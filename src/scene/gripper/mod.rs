@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 
 pub use urdf::UrdfGripper;
 
+use crate::protocol::Protocol;
+
 /// A bundled gripper model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Named {
@@ -104,6 +106,23 @@ pub struct GripperInfo {
     pub spec: Option<PathBuf>,
     /// Closing force per finger when the gripper sets it (it replaces the protocol's).
     pub grip_force: Option<f64>,
+    /// Why this gripper: requested, named by the grasps, or fixed by their format (absent before 0.3).
+    #[serde(default)]
+    pub chosen_by: Option<String>,
+}
+
+/// The gripper of a run and why it was chosen (recorded in the summary).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ChosenGripper {
+    pub gripper: Gripper,
+    /// `requested`, `named by <file or convention>`, or the format that fixes it.
+    pub chosen_by: String,
+}
+
+impl ChosenGripper {
+    pub fn info(&self) -> GripperInfo {
+        GripperInfo { chosen_by: Some(self.chosen_by.clone()), ..self.gripper.info() }
+    }
 }
 
 impl Default for Gripper {
@@ -113,30 +132,26 @@ impl Default for Gripper {
 }
 
 impl Gripper {
-    /// The gripper to judge a grasp set with: `requested`, else the one the set was made for
-    /// (`made_for`: its name and who says so), else the Franka hand. A set made for another
-    /// gripper than the requested one is refused unless `force`.
-    pub fn choose(requested: Option<&str>, made_for: Option<&(String, String)>, force: bool) -> Result<Gripper> {
-        let gripper = match (requested, made_for) {
-            (Some(text), _) => Gripper::from_arg(text)?,
-            (None, Some((name, source))) => {
-                Gripper::Named(Named::find(name).ok_or_else(|| anyhow::anyhow!("{source} names gripper {name}, which is not bundled: pass --gripper SPEC.json"))?)
-            }
-            (None, None) => Gripper::default(),
-        };
-        if let Some((name, source)) = made_for {
-            if !gripper.answers_to(name) && !force {
-                bail!(
-                    "{source} is for gripper {name}, not {}: pass --force-gripper to evaluate its grasps with {} anyway",
-                    gripper.name(),
-                    gripper.name()
-                );
-            }
+    /// `protocol` as this gripper runs it: a URDF gripper closes with its own force; a bundled
+    /// one with the protocol's, said on stderr when it lies outside the gripper's published range.
+    pub fn runs(&self, mut protocol: Protocol) -> Protocol {
+        if let Some(force) = self.info().grip_force {
+            protocol.grip_force = force;
         }
-        Ok(gripper)
+        if let Some([low, high]) = self.force_range()
+            && !(low..=high).contains(&protocol.grip_force)
+        {
+            eprintln!(
+                "mjgrasp: warning: protocol {} closes with {} N per finger, outside the {}'s published {low}–{high} N",
+                protocol.name,
+                protocol.grip_force,
+                self.name()
+            );
+        }
+        protocol
     }
 
-    /// `--gripper`: a bundled model's name, or a spec file (`.json`) naming a URDF.
+    /// A bundled model's name, or a spec file (`.json`) naming a URDF.
     pub fn from_arg(text: &str) -> Result<Gripper> {
         if let Some(named) = Named::find(text) {
             return Ok(Gripper::Named(named));
@@ -146,7 +161,7 @@ impl Gripper {
             return urdf::read_urdf_gripper(path).map(Gripper::Urdf);
         }
         let names: Vec<&str> = MODELS.iter().map(|(_, m)| m.name).collect();
-        bail!("--gripper {text}: not a bundled gripper ({}) nor a gripper spec file (.json)", names.join(", "))
+        bail!("{text}: not a bundled gripper ({}) nor a gripper spec file (.json)", names.join(", "))
     }
 
     /// The name grasp files are matched against: a bundled model's, or the spec's `name`.
@@ -210,8 +225,8 @@ impl Gripper {
 
     pub fn info(&self) -> GripperInfo {
         match self {
-            Gripper::Named(n) => GripperInfo { name: n.model().description.into(), spec: None, grip_force: None },
-            Gripper::Urdf(g) => GripperInfo { name: g.name.clone(), spec: Some(g.spec.clone()), grip_force: Some(g.grip_force) },
+            Gripper::Named(n) => GripperInfo { name: n.model().description.into(), spec: None, grip_force: None, chosen_by: None },
+            Gripper::Urdf(g) => GripperInfo { name: g.name.clone(), spec: Some(g.spec.clone()), grip_force: Some(g.grip_force), chosen_by: None },
         }
     }
 
@@ -254,7 +269,7 @@ mod tests {
         assert!(Gripper::Named(Named::Robotiq2f85).answers_to("robotiq_2f_85"));
         assert!(!Gripper::Named(Named::Robotiq2f85).answers_to("robotiq_2f_140"));
         let e = Gripper::from_arg("robotiq-3f").unwrap_err().to_string();
-        assert!(e.contains("--gripper robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140)"), "{e}");
+        assert!(e.contains("robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140)"), "{e}");
     }
 
     #[test]

@@ -82,9 +82,17 @@ pub fn read_urdf_gripper(spec_path: &Path) -> Result<UrdfGripper> {
     let base = spec_path.parent().unwrap_or(Path::new("."));
     let urdf_path = base.join(&spec.urdf);
     let robot = urdf_rs::read_file(&urdf_path).map_err(|e| anyhow!("{}: not a readable URDF: {e}", urdf_path.display()))?;
-    compile(&spec, &robot, urdf_path.parent().unwrap_or(Path::new(".")))
-        .with_context(|| format!("gripper {} ({})", spec.name, spec_path.display()))
-        .map(|(body, assets)| UrdfGripper { name: spec.name.clone(), spec: spec_path.to_path_buf(), grip_force: spec.grip_force, stroke: spec.stroke, tcp_depth: spec.tcp[2], body, assets })
+    compile(&spec, &robot, urdf_path.parent().unwrap_or(Path::new("."))).with_context(|| format!("gripper {} ({})", spec.name, spec_path.display())).map(
+        |(body, assets)| UrdfGripper {
+            name: spec.name.clone(),
+            spec: spec_path.to_path_buf(),
+            grip_force: spec.grip_force,
+            stroke: spec.stroke,
+            tcp_depth: spec.tcp[2],
+            body,
+            assets,
+        },
+    )
 }
 
 fn compile(spec: &Spec, robot: &urdf_rs::Robot, urdf_dir: &Path) -> Result<(String, String)> {
@@ -108,7 +116,7 @@ fn compile(spec: &Spec, robot: &urdf_rs::Robot, urdf_dir: &Path) -> Result<(Stri
             bail!("joint {joint_name} hangs from {}, not from the base link {}", joint.parent.link, spec.base_link);
         }
         let (lower, upper) = (joint.limit.lower, joint.limit.upper);
-        if !(upper - lower >= spec.stroke - 1e-9) || spec.stroke <= 0.0 {
+        if (upper - lower).partial_cmp(&(spec.stroke - 1e-9)).is_none_or(std::cmp::Ordering::is_lt) || spec.stroke <= 0.0 {
             bail!("joint {joint_name} moves {lower}…{upper}, less than the stroke {}", spec.stroke);
         }
         let axis = Vector3::from(joint.axis.xyz.0).normalize();

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::pose::{Pose, mj_quat};
 use crate::metrics::quality::{GraspQuality, assess};
-use crate::sim::physics::FingerDrive;
-use crate::sim::protocol::{Protocol, Stage, SuccessRule};
+use crate::protocol::physics::FingerDrive;
+use crate::protocol::{Protocol, Stage, SuccessRule};
 use crate::sim::world::{Data, World};
 
 /// Where and why a grasp failed.
@@ -181,13 +181,10 @@ impl<'w, 'd> Sim<'w, 'd> {
     fn run(&mut self) -> StageResult {
         let penetration = self.max_penetration();
         self.measurements.start_penetration = penetration;
-        if let Some(tolerance) = self.protocol.start_penetration_tolerance {
-            if penetration > tolerance {
-                return Err(fail(
-                    "start_penetration",
-                    format!("hand overlaps the object by {:.1} mm with the fingers open", penetration * 1e3),
-                ));
-            }
+        if let Some(tolerance) = self.protocol.start_penetration_tolerance
+            && penetration > tolerance
+        {
+            return Err(fail("start_penetration", format!("hand overlaps the object by {:.1} mm with the fingers open", penetration * 1e3)));
         }
         for stage in &self.protocol.stages {
             let checked = self.protocol.check_contact_each_stage && !matches!(stage, Stage::Close { .. });
@@ -344,10 +341,8 @@ impl<'w, 'd> Sim<'w, 'd> {
     fn check_stable(&self) -> StageResult {
         /// m/s or rad/s; ejected objects reach tens.
         const DIVERGING_SPEED: f64 = 1e3;
-        const NAMES: [&str; 8] = [
-            "inertia", "contact buffer full", "constraint buffer full", "visual geom buffer full",
-            "bad qpos", "bad qvel", "bad qacc", "bad ctrl",
-        ];
+        const NAMES: [&str; 8] =
+            ["inertia", "contact buffer full", "constraint buffer full", "visual geom buffer full", "bad qpos", "bad qvel", "bad qacc", "bad ctrl"];
         let warnings = &self.data.ffi().warning;
         if let Some(k) = [1usize, 2, 4, 5, 6].into_iter().find(|&k| warnings[k].number > 0) {
             return Err(fail("sim_error", format!("MuJoCo warning: {} at step {}", NAMES[k], self.steps)));
@@ -360,5 +355,4 @@ impl<'w, 'd> Sim<'w, 'd> {
         }
         Ok(())
     }
-
 }

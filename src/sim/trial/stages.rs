@@ -7,7 +7,7 @@ use rand::Rng;
 
 use super::{FingerHold, Sim, StageResult};
 use crate::geometry::pose::Pose;
-use crate::sim::protocol::{AxisFrame, Centre, Pivot, Stage};
+use crate::protocol::{AxisFrame, Centre, Pivot, Stage};
 
 impl Sim<'_, '_> {
     pub(super) fn run_stage(&mut self, stage: &Stage) -> StageResult {

@@ -8,9 +8,9 @@ use crate::geometry::decomposition::Decomposer;
 use crate::inputs::manifest::GraspSets;
 use crate::inputs::object::read_object;
 use crate::object::PreparedObject;
+use crate::protocol::Protocol;
 use crate::scene::gripper::Gripper;
 use crate::scene::scene_xml;
-use crate::sim::protocol::Protocol;
 
 /// One trial to write: an object file, the grasp file for it (else its own grasps), which row.
 pub struct SceneRequest<'a> {

@@ -4,11 +4,14 @@
 //! bundled hand's geometry, which every preset's results depend on (lift, full and thesis v2,
 //! se3dif v3: the rounded fingertips; acronym v4: its softer first touch and 3 Hz shakes).
 
+pub mod physics;
+
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::metrics::grasp_matrix::MatrixForm;
 use crate::metrics::quality::{ContactSource, QualityParams, TorqueLength};
-use crate::sim::physics::{Cone, FingerDrive, Physics};
+use crate::protocol::physics::{Cone, FingerDrive, Physics};
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Protocol {
@@ -43,36 +46,95 @@ pub struct Protocol {
 pub enum Stage {
     /// Close both fingers with the grip force until they stop (speed below `settle_speed` for
     /// `settle_time`) or `max_time` passes.
-    Close { max_time: f64, settle_speed: f64, settle_time: f64 },
+    Close {
+        max_time: f64,
+        settle_speed: f64,
+        settle_time: f64,
+    },
     /// Apply m·g to the object along world −z from now on.
-    GravityOn { g: f64 },
+    GravityOn {
+        g: f64,
+    },
     /// Move the hand by `height` along world +z with a minimum-jerk profile.
-    Lift { height: f64, duration: f64 },
-    Hold { duration: f64 },
+    Lift {
+        height: f64,
+        duration: f64,
+    },
+    Hold {
+        duration: f64,
+    },
     /// Sinusoidal translation A·sin(2πft) along `axis` (in `frame`) about the current pose.
-    ShakeTranslate { name: String, axis: [f64; 3], frame: AxisFrame, amplitude: f64, frequency: f64, cycles: f64 },
+    ShakeTranslate {
+        name: String,
+        axis: [f64; 3],
+        frame: AxisFrame,
+        amplitude: f64,
+        frequency: f64,
+        cycles: f64,
+    },
     /// Sinusoidal rotation θ·sin(2πft) about `axis` through the TCP.
-    ShakeRotate { name: String, axis: [f64; 3], amplitude: f64, frequency: f64, cycles: f64 },
+    ShakeRotate {
+        name: String,
+        axis: [f64; 3],
+        amplitude: f64,
+        frequency: f64,
+        cycles: f64,
+    },
     /// Constant finger force for a number of steps (SE(3)-DiffusionFields' squeeze).
-    Squeeze { steps: u32, force: f64 },
+    Squeeze {
+        steps: u32,
+        force: f64,
+    },
     /// Finger force rising by `increment` per step.
-    RampForce { steps: u32, increment: f64 },
+    RampForce {
+        steps: u32,
+        increment: f64,
+    },
     /// Each step, set the hand target a `fraction` of the way from the hand's position to `goal` (world frame, relative
     /// to the object's start), fingers held by a PD (`kp`, `kd`) on top of the current force.
-    AttractTo { steps: u32, goal: [f64; 3], fraction: f64, kp: f64, kd: f64 },
+    AttractTo {
+        steps: u32,
+        goal: [f64; 3],
+        fraction: f64,
+        kp: f64,
+        kd: f64,
+    },
     /// Hold until the trial has run `step` protocol steps in all.
-    HoldUntil { step: u64 },
+    HoldUntil {
+        step: u64,
+    },
     /// Translation A·sin(t/τ) along `axis` (world) for `oscillations` periods of 2πτ, with
     /// A = amplitude_per_k·k and τ = time_constant_per_k·k.
-    Oscillate { name: String, axis: [f64; 3], amplitude_per_k: f64, time_constant_per_k: f64, oscillations: u32, centre: Centre },
+    Oscillate {
+        name: String,
+        axis: [f64; 3],
+        amplitude_per_k: f64,
+        time_constant_per_k: f64,
+        oscillations: u32,
+        centre: Centre,
+    },
     /// Turn the hand to `count` orientations drawn uniformly on SO(3), one after another, each
     /// reached in `move_time` (min-jerk; 0 jumps) and held `hold_time`.
-    RandomRotations { name: String, count: u32, move_time: f64, hold_time: f64, pivot: Pivot },
+    RandomRotations {
+        name: String,
+        count: u32,
+        move_time: f64,
+        hold_time: f64,
+        pivot: Pivot,
+    },
     /// `count` episodes from the stage's start pose: a uniform random orientation plus a move of
     /// distance_per_k·k along a random unit axis, reached in `move_time` and held `hold_time`.
     /// With `drift` the move is re-added to the current hand position every step instead (the
     /// published code's behaviour).
-    RandomRotateTranslate { name: String, count: u32, move_time: f64, hold_time: f64, distance_per_k: f64, pivot: Pivot, drift: bool },
+    RandomRotateTranslate {
+        name: String,
+        count: u32,
+        move_time: f64,
+        hold_time: f64,
+        distance_per_k: f64,
+        pivot: Pivot,
+        drift: bool,
+    },
 }
 
 /// What an oscillation is centred on.
@@ -130,27 +192,48 @@ pub enum SuccessRule {
     HandObjectDistance { max_distance: f64 },
 }
 
-/// The protocol names `--protocol` accepts.
+/// What a protocol is, as records, summaries and tables name it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProtocolId {
+    pub name: String,
+    pub version: u32,
+    /// The preset of that name and version, unchanged.
+    pub preset: bool,
+    /// The first 12 hex digits of the SHA-256 of the protocol's JSON.
+    pub hash: String,
+}
+
+impl ProtocolId {
+    /// The name records carry: the preset's, or `custom:<name>` for anything else.
+    pub fn record_name(&self) -> String {
+        if self.preset { self.name.clone() } else { format!("custom:{}", self.name) }
+    }
+
+    /// The hash records carry: only a custom protocol's (a preset's name and version say it all).
+    pub fn record_hash(&self) -> Option<String> {
+        (!self.preset).then(|| self.hash.clone())
+    }
+
+    /// `lift v2`, or `custom:lift v2 #3fa2b1c04d5e`.
+    pub fn label(&self) -> String {
+        match self.record_hash() {
+            None => format!("{} v{}", self.name, self.version),
+            Some(hash) => format!("{} v{} #{hash}", self.record_name(), self.version),
+        }
+    }
+}
+
+/// The preset protocols' names.
 pub const PRESETS: [&str; 5] = ["lift", "acronym", "se3dif", "full", "thesis"];
 
 impl Protocol {
-    /// This protocol as `gripper` runs it: a URDF gripper closes with its own force; a bundled
-    /// one with the protocol's, said on stderr when it lies outside the gripper's published range.
-    pub fn for_gripper(mut self, gripper: &crate::scene::gripper::Gripper) -> Protocol {
-        if let Some(force) = gripper.info().grip_force {
-            self.grip_force = force;
-        }
-        if let Some([low, high]) = gripper.force_range() {
-            if !(low..=high).contains(&self.grip_force) {
-                eprintln!(
-                    "mjgrasp: warning: protocol {} closes with {} N per finger, outside the {}'s published {low}–{high} N",
-                    self.name,
-                    self.grip_force,
-                    gripper.name()
-                );
-            }
-        }
-        self
+    /// What the protocol is: a preset exactly as defined, or custom — a changed preset or a
+    /// protocol of its own — named by its content hash, so that no record calls it a preset.
+    pub fn id(&self) -> ProtocolId {
+        let bytes = serde_json::to_vec(self).expect("a protocol serialises");
+        let hash: String = Sha256::digest(&bytes)[..6].iter().map(|b| format!("{b:02x}")).collect();
+        let preset = Protocol::preset(&self.name).is_some_and(|p| &p == self);
+        ProtocolId { name: self.name.clone(), version: self.version, preset, hash }
     }
 
     pub fn preset(name: &str) -> Option<Protocol> {
@@ -210,12 +293,7 @@ fn acronym() -> Protocol {
         // contacts that stiffen as they press in (impedance 0.85 at first touch, 0.99 from 1 mm),
         // as a rubber pad does (Hertz: stiffness ∝ √depth). Shakes at 3 Hz agree as well as at
         // 2 Hz in two thirds of the steps.
-        physics: Physics {
-            finger_damping: 200.0,
-            finger_drive: FingerDrive::Motor,
-            solimp: [0.85, 0.99, 0.001],
-            ..grasp_physics()
-        },
+        physics: Physics { finger_damping: 200.0, finger_drive: FingerDrive::Motor, solimp: [0.85, 0.99, 0.001], ..grasp_physics() },
         grip_force: 20.0,
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
@@ -229,13 +307,7 @@ fn acronym() -> Protocol {
                 frequency: 3.0,
                 cycles: 2.0,
             },
-            Stage::ShakeRotate {
-                name: "shake_rotate".into(),
-                axis: [1.0, 0.0, 0.0],
-                amplitude: 0.1,
-                frequency: 3.0,
-                cycles: 2.0,
-            },
+            Stage::ShakeRotate { name: "shake_rotate".into(), axis: [1.0, 0.0, 0.0], amplitude: 0.1, frequency: 3.0, cycles: 2.0 },
         ],
         success: SuccessRule::HeldInHand { max_displacement: 0.02, max_rotation: None },
         quality: None,
@@ -395,11 +467,7 @@ fn full() -> Protocol {
                       random orientations with a 0.05k move), k ~ U[0.4, 0.8]; grasp matrix with 8-edge friction \
                       cones and soft-finger torsion on the finger contacts after the lift."
             .into(),
-        quality: Some(thesis_thresholds(
-            MatrixForm::FrictionCone { edges: 8, torsion: true },
-            ContactSource::Fingers,
-            TorqueLength::ObjectRadius,
-        )),
+        quality: Some(thesis_thresholds(MatrixForm::FrictionCone { edges: 8, torsion: true }, ContactSource::Fingers, TorqueLength::ObjectRadius)),
         robustness: corrected_perturbations(),
         perturbation_scale: Some([0.4, 0.8]),
         ..lift()

@@ -1,0 +1,92 @@
+//! Indexed triangle meshes in metres, and what the rest of the pipeline asks of them: validity,
+//! bounds, watertightness, convex hulls, OBJ text. Reading them from files is
+//! [`crate::inputs::mesh`]'s job.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+
+/// An indexed triangle mesh in metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriMesh {
+    pub vertices: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// Smallest bounding-box side accepted, in metres: below this no finger can hold the object.
+pub const MIN_EXTENT: f64 = 1e-3;
+
+impl TriMesh {
+    /// Checks indices, finiteness and size; see the module doc.
+    pub fn validate(&self) -> Result<()> {
+        if self.triangles.is_empty() {
+            bail!("it has no triangles");
+        }
+        if self.vertices.iter().flatten().any(|c| !c.is_finite()) {
+            bail!("it has NaN or infinite vertex coordinates");
+        }
+        let n = self.vertices.len() as u32;
+        if let Some(t) = self.triangles.iter().find(|t| t.iter().any(|&i| i >= n)) {
+            bail!("triangle {t:?} indexes past its {n} vertices");
+        }
+        let (lo, hi) = self.bounds();
+        let extent: Vec<f64> = (0..3).map(|i| hi[i] - lo[i]).collect();
+        if extent.iter().any(|&e| e < MIN_EXTENT) {
+            bail!("bounding box {:.4} × {:.4} × {:.4} m is flat or tiny (every side must be ≥ {MIN_EXTENT} m after scaling)", extent[0], extent[1], extent[2]);
+        }
+        Ok(())
+    }
+
+    /// Edges that do not have exactly two triangles (0 for a watertight mesh).
+    pub fn open_edges(&self) -> usize {
+        let mut edges = std::collections::HashMap::new();
+        for t in &self.triangles {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                *edges.entry((a.min(b), a.max(b))).or_insert(0u32) += 1;
+            }
+        }
+        edges.values().filter(|&&n| n != 2).count()
+    }
+
+    pub fn is_watertight(&self) -> bool {
+        self.open_edges() == 0
+    }
+
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in &self.vertices {
+            for i in 0..3 {
+                lo[i] = lo[i].min(v[i]);
+                hi[i] = hi[i].max(v[i]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The convex hull of `points` as a closed mesh; its vertices are some of the points.
+    pub fn convex_hull(points: &[[f64; 3]]) -> TriMesh {
+        use parry3d_f64::math::Vector;
+        let points: Vec<Vector> = points.iter().map(|p| Vector::new(p[0], p[1], p[2])).collect();
+        let (vertices, triangles) = parry3d_f64::transformation::convex_hull(&points);
+        TriMesh { vertices: vertices.iter().map(|p| [p.x, p.y, p.z]).collect(), triangles }
+    }
+
+    /// The mesh as Wavefront OBJ text, coordinates in shortest round-trip decimals.
+    pub fn obj_text(&self) -> String {
+        use std::fmt::Write;
+        let mut text = String::new();
+        for v in &self.vertices {
+            let _ = writeln!(text, "v {} {} {}", v[0], v[1], v[2]);
+        }
+        for t in &self.triangles {
+            let _ = writeln!(text, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+        text
+    }
+
+    /// Writes the mesh as a Wavefront OBJ (used for demo objects and exported scenes).
+    pub fn write_obj(&self, path: &Path) -> Result<()> {
+        std::fs::write(path, self.obj_text()).with_context(|| format!("{}: cannot write mesh", path.display()))
+    }
+}
