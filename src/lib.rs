@@ -8,6 +8,7 @@
 
 pub mod atomic;
 pub mod batch;
+pub mod cli;
 pub mod demo;
 pub mod export;
 pub mod geometry;
@@ -28,5 +29,14 @@ pub mod spec;
 
 /// mjgrasp's version, recorded in every report.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// The MuJoCo version mujoco-rs binds, as a literal for `concat!`.
+macro_rules! mujoco_version {
+    () => {
+        "3.17.0"
+    };
+}
+
 /// The MuJoCo version mujoco-rs binds, recorded in every report.
-pub const MUJOCO_VERSION: &str = "3.17.0";
+pub const MUJOCO_VERSION: &str = mujoco_version!();
+/// What `mjgrasp --version` prints after the program's name.
+pub const VERSION_LINE: &str = concat!(env!("CARGO_PKG_VERSION"), " (MuJoCo ", mujoco_version!(), ")");

@@ -34,9 +34,9 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     assert!(printed.contains("| good |"), "{printed}");
 
     let table: serde_json::Value = serde_json::from_slice(&std::fs::read(report.join("table.json")).unwrap()).unwrap();
-    let row = |model: &str| table.as_array().unwrap().iter().find(|r| r["model"] == model).unwrap().clone();
+    let row = |model: &str| table["models"].as_array().unwrap().iter().find(|r| r["model"] == model).unwrap().clone();
     let (good, noisy, random) = (row("good"), row("noisy"), row("random"));
-    let f = |r: &serde_json::Value, key: &str| r[key].as_f64().unwrap();
+    let f = |r: &serde_json::Value, key: &str| if key == "success" { r[key]["rate"].as_f64().unwrap() } else { r[key].as_f64().unwrap() };
     eprintln!(
         "success {:.2} > {:.2} > {:.2}; EMD {:.3} < {:.3} < {:.3}",
         f(&good, "success"),
@@ -51,6 +51,19 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     for r in [&good, &noisy, &random] {
         assert!(f(r, "emd_dataset_mean") > 0.0);
     }
+
+    // Every row has its n and interval; every pair of models its difference with a bootstrap interval.
+    for r in [&good, &noisy, &random] {
+        let success = &r["success"];
+        assert!(
+            success["n"].as_u64().unwrap() > 0 && success["low"].as_f64().unwrap() <= f(r, "success") && f(r, "success") <= success["high"].as_f64().unwrap(),
+            "{r}"
+        );
+    }
+    let good_random = table["differences"].as_array().unwrap().iter().find(|d| d["a"] == "good" && d["b"] == "random").expect("good − random").clone();
+    assert!(good_random["low"].as_f64().unwrap() > 0.0, "good beats random beyond the interval: {good_random}");
+    assert!(table["caption"].as_str().unwrap().contains("protocol lift v2 · seed 0"), "{}", table["caption"]);
+    assert!(printed.contains("| good | lift v2 |") && printed.contains("% ["), "{printed}");
 
     let tex = std::fs::read_to_string(report.join("table.tex")).unwrap();
     assert!(tex.contains("\\toprule") && tex.contains("good &"), "{tex}");

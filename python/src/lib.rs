@@ -205,6 +205,15 @@ fn protocol_names() -> Vec<&'static str> {
     PRESETS.to_vec()
 }
 
+/// The command line (`python -m mjgrasp`, the `mjgrasp` console script): `argv` with the
+/// program's name first; returns the exit status. `worker` starts decompositions' children.
+#[pyfunction]
+fn cli(py: Python<'_>, argv: Vec<String>, worker: Vec<String>) -> PyResult<u8> {
+    let (program, args) = worker.split_first().map(|(p, a)| (PathBuf::from(p), a.to_vec())).ok_or_else(|| PyValueError::new_err("worker: empty command"))?;
+    let worker = Isolation::ChildProcess { program, args };
+    Ok(py.detach(|| mjgrasp::cli::main(argv.into_iter().map(Into::into), &worker)))
+}
+
 /// The decomposition worker (`python -m mjgrasp._worker decompose-worker --request IN --response OUT`).
 #[pyfunction]
 fn decompose_worker(request: PathBuf, response: PathBuf) -> PyResult<()> {
@@ -217,6 +226,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(protocol, m)?)?;
     m.add_function(wrap_pyfunction!(protocol_names, m)?)?;
     m.add_function(wrap_pyfunction!(decompose_worker, m)?)?;
+    m.add_function(wrap_pyfunction!(cli, m)?)?;
     m.add("__version__", mjgrasp::VERSION)?;
     m.add("MUJOCO_VERSION", mjgrasp::MUJOCO_VERSION)?;
     Ok(())

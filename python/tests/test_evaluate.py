@@ -213,3 +213,39 @@ def test_bad_use_means_the_same_in_python_and_on_the_command_line(demo, bad_inpu
         call(demo, bad_inputs)
     status, stderr = cli_fails(*args(demo, bad_inputs), "--out", tmp_path / "cli", "--quiet")
     assert status == 2 and cli_message in stderr, (status, stderr)
+
+
+def test_report_intervals_match_an_independent_computation(demo, cache, tmp_path):
+    """The report's Wilson intervals against scipy's, and its bootstrap interval of a difference
+    against a numpy bootstrap of the same objects (percentile method, many more resamples)."""
+    from scipy.stats import binomtest
+
+    for name, protocol in (("lift", "lift"), ("acronym", "acronym")):
+        cli("eval", "--dataset", demo, "--protocol", protocol, "--cache", cache, "--out", tmp_path / name, "--quiet", *COARSE_FLAGS)
+    cli("report", f"lift={tmp_path / 'lift'}", f"acronym={tmp_path / 'acronym'}", "--out", tmp_path / "report")
+    table = json.loads((tmp_path / "report" / "table.json").read_text())
+    rows = {row["model"]: row for row in table["models"]}
+    for name, row in rows.items():
+        summary = json.loads((tmp_path / name / "summary.json").read_text())
+        k, n = summary["total"]["successes"], summary["total"]["grasps"]
+        expected = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        assert row["success"]["n"] == n and abs(row["success"]["rate"] - k / n) < 1e-12
+        assert abs(row["success"]["low"] - expected.low) < 1e-9 and abs(row["success"]["high"] - expected.high) < 1e-9, (row, expected)
+
+    [difference] = table["differences"]
+    assert (difference["a"], difference["b"]) == ("lift", "acronym")
+    per_object = []
+    for name in ("lift", "acronym"):
+        summary = json.loads((tmp_path / name / "summary.json").read_text())
+        per_object.append({o["object"]: (o["successes"], o["grasps"]) for o in summary["objects"]})
+    objects = sorted(per_object[0])
+    a = np.array([per_object[0][o] for o in objects], dtype=float)
+    b = np.array([per_object[1][o] for o in objects], dtype=float)
+    rng = np.random.default_rng(0)
+    picks = rng.integers(0, len(objects), size=(20000, len(objects)))
+    draws = a[picks, 0].sum(1) / a[picks, 1].sum(1) - b[picks, 0].sum(1) / b[picks, 1].sum(1)
+    low, high = np.percentile(draws, [2.5, 97.5])
+    assert abs(difference["difference"] - (a[:, 0].sum() / a[:, 1].sum() - b[:, 0].sum() / b[:, 1].sum())) < 1e-12
+    assert difference["objects"] == len(objects) and difference["resamples"] == 1000
+    # 1000 resamples of 5 objects: the percentiles are coarse, so agree within a few points.
+    assert abs(difference["low"] - low) < 0.04 and abs(difference["high"] - high) < 0.04, (difference, low, high)

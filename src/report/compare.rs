@@ -1,6 +1,6 @@
 //! `mjgrasp compare A B`: two result files (or output folders) grasp by grasp — two protocols,
 //! two versions, or another engine's results written in the record schema (only `object`,
-//! `grasp_index`, `success` and optionally `failed_stage` are read).
+//! `grasp_index`, `success` and optionally `failed_stage`, `label` and the protocol fields are read).
 
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::report::RESULTS_FILE;
 use crate::report::agreement::{Agreement, Confusion};
+use crate::report::stats::cohen_kappa;
 
 /// The part of a record a comparison needs.
 #[derive(Debug, Clone, Deserialize)]
@@ -21,6 +22,48 @@ struct Verdict {
     success: bool,
     #[serde(default)]
     failed_stage: Option<String>,
+    #[serde(default)]
+    label: Option<bool>,
+    #[serde(default)]
+    protocol: Option<String>,
+    #[serde(default)]
+    protocol_version: Option<u32>,
+    #[serde(default)]
+    protocol_hash: Option<String>,
+}
+
+impl Verdict {
+    /// `lift v2`, `custom:lift v2 #…`, or `unnamed` for records that do not say.
+    fn protocol_label(&self) -> String {
+        let Some(name) = &self.protocol else { return "unnamed".into() };
+        let version = self.protocol_version.map_or(String::new(), |v| format!(" v{v}"));
+        let hash = self.protocol_hash.as_ref().map_or(String::new(), |h| format!(" #{h}"));
+        format!("{name}{version}{hash}")
+    }
+}
+
+/// What one side of a comparison holds: its protocols and how many of its grasps carry a label.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Side {
+    pub grasps: u64,
+    /// Every protocol its records name, sorted.
+    pub protocols: Vec<String>,
+    pub labelled: u64,
+}
+
+impl Side {
+    fn add(&mut self, v: &Verdict) {
+        self.grasps += 1;
+        self.labelled += u64::from(v.label.is_some());
+        let label = v.protocol_label();
+        if let Err(at) = self.protocols.binary_search(&label) {
+            self.protocols.insert(at, label);
+        }
+    }
+
+    fn human(&self) -> String {
+        format!("protocol {} · {} of {} grasps labelled", self.protocols.join(", "), self.labelled, self.grasps)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +80,11 @@ pub struct Disagreement {
 pub struct Comparison {
     pub a: PathBuf,
     pub b: PathBuf,
+    /// Protocols and label coverage of each side (absent before 0.3).
+    #[serde(default)]
+    pub a_side: Side,
+    #[serde(default)]
+    pub b_side: Side,
     /// Grasps in both.
     pub matched: u64,
     pub only_in_a: u64,
@@ -72,26 +120,31 @@ fn read_verdicts(path: &Path, mut each: impl FnMut(Verdict)) -> Result<()> {
 pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
     let (a, b) = (results_path(a), results_path(b));
     let mut first: HashMap<(String, usize), Verdict> = HashMap::new();
+    let (mut a_side, mut b_side) = (Side::default(), Side::default());
     read_verdicts(&a, |v| {
+        a_side.add(&v);
         first.insert((v.object.clone(), v.grasp_index), v);
     })?;
     let (mut confusion, mut matched, mut only_in_b, mut disagreements) = (Confusion::default(), 0, 0, Vec::new());
-    read_verdicts(&b, |v| match first.remove(&(v.object.clone(), v.grasp_index)) {
-        Some(x) => {
-            matched += 1;
-            confusion.add(x.success, v.success);
-            if x.success != v.success {
-                disagreements.push(Disagreement {
-                    object: v.object,
-                    grasp_index: v.grasp_index,
-                    a_success: x.success,
-                    a_stage: x.failed_stage,
-                    b_success: v.success,
-                    b_stage: v.failed_stage,
-                });
+    read_verdicts(&b, |v| {
+        b_side.add(&v);
+        match first.remove(&(v.object.clone(), v.grasp_index)) {
+            Some(x) => {
+                matched += 1;
+                confusion.add(x.success, v.success);
+                if x.success != v.success {
+                    disagreements.push(Disagreement {
+                        object: v.object,
+                        grasp_index: v.grasp_index,
+                        a_success: x.success,
+                        a_stage: x.failed_stage,
+                        b_success: v.success,
+                        b_stage: v.failed_stage,
+                    });
+                }
             }
+            None => only_in_b += 1,
         }
-        None => only_in_b += 1,
     })?;
     if matched == 0 {
         bail!("{} and {} have no grasp in common (object, grasp_index)", a.display(), b.display());
@@ -101,6 +154,8 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
         only_in_a: first.len() as u64,
         a,
         b,
+        a_side,
+        b_side,
         matched,
         only_in_b,
         agreement: confusion.agreement(),
@@ -110,25 +165,12 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
     })
 }
 
-/// κ = (p_o − p_e) / (1 − p_e), p_e the agreement expected from the two success rates alone.
-pub fn cohen_kappa(c: &Confusion) -> Option<f64> {
-    let n = c.total() as f64;
-    if n == 0.0 {
-        return None;
-    }
-    let observed = (c.true_positive + c.true_negative) as f64 / n;
-    let a_yes = (c.true_positive + c.false_positive) as f64 / n;
-    let b_yes = (c.true_positive + c.false_negative) as f64 / n;
-    let chance = a_yes * b_yes + (1.0 - a_yes) * (1.0 - b_yes);
-    (chance < 1.0).then(|| (observed - chance) / (1.0 - chance))
-}
-
 impl Comparison {
     /// A few lines for the terminal, with the first `list` disagreements.
     pub fn human(&self, list: usize) -> String {
         let mut out = String::new();
         let c = &self.confusion;
-        let _ = writeln!(out, "A: {}\nB: {}", self.a.display(), self.b.display());
+        let _ = writeln!(out, "A: {} ({})\nB: {} ({})", self.a.display(), self.a_side.human(), self.b.display(), self.b_side.human());
         let _ = writeln!(out, "{} grasps in both ({} only in A, {} only in B)", self.matched, self.only_in_a, self.only_in_b);
         let _ = writeln!(out, "             B success  B failure");
         let _ = writeln!(out, "A success    {:>9}  {:>9}", c.true_positive, c.false_positive);

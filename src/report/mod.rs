@@ -8,6 +8,7 @@ pub mod jsonl;
 pub mod paper;
 pub mod plots;
 pub mod record;
+pub mod stats;
 pub mod summary;
 pub mod timings;
 

@@ -10,7 +10,9 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use crate::report::SUMMARY_FILE;
-use crate::report::summary::RunSummary;
+use crate::report::agreement::Confusion;
+use crate::report::stats::{Difference, LabelAgreement, PairedObject, Rate, bootstrap_difference};
+use crate::report::summary::{ObjectError, RunSummary};
 
 /// One model's run: a name and its output folder.
 #[derive(Debug, Clone)]
@@ -54,10 +56,21 @@ impl ModelRun {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelRow {
     pub model: String,
+    /// `lift v2`, or `custom:lift v2 #…`.
     pub protocol: String,
+    pub seed: u64,
+    pub gripper: String,
+    pub mjgrasp_version: String,
+    pub mujoco_version: String,
+    /// Objects evaluated.
     pub objects: usize,
+    /// Objects that could not be evaluated: in no figure of the row, listed under the table.
+    pub failed_objects: Vec<ObjectError>,
     pub grasps: u64,
-    pub success: f64,
+    /// Pooled over the objects evaluated, with its n and Wilson 95 % interval.
+    pub success: Rate,
+    /// Against the dataset's labels, where the grasps have them.
+    pub labels: Option<LabelAgreement>,
     pub robust_absolute: Option<f64>,
     pub robust_relative: Option<f64>,
     pub force_closure_absolute: Option<f64>,
@@ -67,14 +80,19 @@ pub struct ModelRow {
     pub emd_std: Option<f64>,
     /// The same for the dataset-to-dataset baseline.
     pub emd_dataset_mean: Option<f64>,
-    /// Success rate per object class.
-    pub success_by_class: BTreeMap<String, f64>,
+    /// Success rate per object class, with n and interval.
+    pub success_by_class: BTreeMap<String, Rate>,
+    /// (successes, grasps) per object, for differences between models.
+    #[serde(skip)]
+    pub per_object: BTreeMap<String, (u64, u64)>,
 }
 
 impl ModelRow {
+    /// The row of a run that evaluated at least one object.
     pub fn of(run: &ModelRun) -> Result<ModelRow> {
         let s = run.summary()?;
         let t = &s.total;
+        let success = Rate::of(t.successes, t.grasps).with_context(|| format!("model {}: no grasp evaluated", run.name))?;
         let emd: Vec<_> = s.objects.iter().filter_map(|o| o.emd.as_ref()).collect();
         let mean = |values: Vec<f64>| (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64);
         let mut by_class: BTreeMap<String, (u64, u64)> = BTreeMap::new();
@@ -83,12 +101,22 @@ impl ModelRow {
             entry.0 += o.tally.successes;
             entry.1 += o.tally.grasps;
         }
+        let mut confusion = Confusion::default();
+        for o in &s.objects {
+            confusion.merge(&o.tally.agreement.map(|a| a.confusion).unwrap_or_default());
+        }
         Ok(ModelRow {
             model: run.name.clone(),
-            protocol: format!("{} v{}", s.protocol.name, s.protocol.version),
+            protocol: s.protocol_label(),
+            seed: s.seed,
+            gripper: s.gripper.name.clone(),
+            mjgrasp_version: s.mjgrasp_version.clone(),
+            mujoco_version: s.mujoco_version.clone(),
             objects: s.objects.len(),
+            failed_objects: s.errors.clone(),
             grasps: t.grasps,
-            success: t.success_rate,
+            success,
+            labels: LabelAgreement::of(&confusion),
             robust_absolute: t.robustness.as_ref().map(|r| r.absolute),
             robust_relative: t.robustness.as_ref().map(|r| r.relative),
             force_closure_absolute: t.force_closure.as_ref().map(|f| f.absolute),
@@ -96,35 +124,123 @@ impl ModelRow {
             emd_mean: mean(emd.iter().map(|e| e.to_dataset.mean).collect()),
             emd_std: mean(emd.iter().map(|e| e.to_dataset.std).collect()),
             emd_dataset_mean: mean(emd.iter().map(|e| e.dataset_baseline.mean).collect()),
-            success_by_class: by_class.into_iter().map(|(c, (ok, n))| (c, if n > 0 { ok as f64 / n as f64 } else { 0.0 })).collect(),
+            success_by_class: by_class.into_iter().filter_map(|(c, (ok, n))| Some((c, Rate::of(ok, n)?))).collect(),
+            per_object: s.objects.iter().map(|o| (o.object.clone(), (o.tally.successes, o.tally.grasps))).collect(),
         })
     }
 
-    /// The printed cells: model, success, robust abs/rel, FC abs/rel, EMD.
-    fn cells(&self, percent: &str, plus_minus: &str) -> [String; 7] {
+    /// The printed cells, in [`HEADERS`]' order.
+    fn cells(&self, percent: &str, plus_minus: &str) -> [String; 10] {
         let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}{percent}", 100.0 * v));
         let emd = match (self.emd_mean, self.emd_std) {
             (Some(m), Some(s)) => format!("{m:.3} {plus_minus} {s:.3}"),
             _ => "–".into(),
         };
+        let objects = match self.failed_objects.len() {
+            0 => self.objects.to_string(),
+            failed => format!("{} ({failed} failed)", self.objects),
+        };
+        let agreement = self.labels.map_or("–".into(), |l| {
+            let balanced = l.balanced_accuracy.map_or("–".into(), |b| format!("{b:.3}"));
+            let kappa = l.cohen_kappa.map_or("–".into(), |k| format!("{k:.3}"));
+            format!("{balanced} / {kappa} (n={})", l.n)
+        });
         [
             self.model.clone(),
-            pct(Some(self.success)),
+            self.protocol.clone(),
+            objects,
+            self.grasps.to_string(),
+            interval(&self.success, percent),
+            agreement,
             pct(self.robust_absolute),
             pct(self.robust_relative),
-            pct(self.force_closure_absolute),
-            pct(self.force_closure_relative),
+            format!("{} / {}", pct(self.force_closure_absolute), pct(self.force_closure_relative)),
             emd,
         ]
     }
 }
 
-const HEADERS: [&str; 7] = ["model", "success", "robust abs", "robust rel", "FC abs", "FC rel", "EMD"];
+/// `72.5 % [68.1, 76.5]`.
+fn interval(r: &Rate, percent: &str) -> String {
+    format!("{:.1}{percent} [{:.1}, {:.1}]", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high)
+}
+
+const HEADERS: [&str; 10] =
+    ["model", "protocol", "objects", "grasps", "success [95 % CI]", "bal. acc. / κ vs labels", "robust abs", "robust rel", "FC abs / rel", "EMD"];
+
+/// Resamples of the bootstrap over objects for differences between models, and its seed.
+pub const DIFFERENCE_RESAMPLES: usize = 1000;
+pub const DIFFERENCE_SEED: u64 = 0;
+
+/// Model A's pooled success rate minus B's over the objects both evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelDifference {
+    pub a: String,
+    pub b: String,
+    #[serde(flatten)]
+    pub difference: Difference,
+}
+
+/// Everything a report's tables show.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table {
+    /// Protocol, seed, gripper and versions when the rows share them, and how intervals are made.
+    pub caption: String,
+    pub models: Vec<ModelRow>,
+    /// Every pair of models, in row order.
+    pub differences: Vec<ModelDifference>,
+    /// Model runs that evaluated nothing, left out (never a 0 % row).
+    pub left_out: Vec<String>,
+}
+
+impl Table {
+    pub fn new(models: Vec<ModelRow>, left_out: Vec<String>) -> Table {
+        let mut differences = Vec::new();
+        for (i, a) in models.iter().enumerate() {
+            for b in &models[i + 1..] {
+                let paired: Vec<PairedObject> =
+                    a.per_object.iter().filter_map(|(object, &counts)| Some(PairedObject { a: counts, b: *b.per_object.get(object)? })).collect();
+                if let Some(difference) = bootstrap_difference(&paired, DIFFERENCE_RESAMPLES, DIFFERENCE_SEED) {
+                    differences.push(ModelDifference { a: a.model.clone(), b: b.model.clone(), difference });
+                }
+            }
+        }
+        Table { caption: caption(&models), models, differences, left_out }
+    }
+
+    /// The notes under a table: failed objects and runs left out.
+    fn notes(&self) -> Vec<String> {
+        let mut notes: Vec<String> = self.left_out.iter().map(|m| format!("Left out: model {m} evaluated no object.")).collect();
+        for row in &self.models {
+            for e in &row.failed_objects {
+                notes.push(format!("Model {}: object {} failed and is in no figure ({}).", row.model, e.object, e.error.lines().next().unwrap_or("")));
+            }
+        }
+        notes
+    }
+}
+
+/// What every row shares, said once; what differs is in the rows' own columns.
+fn caption(rows: &[ModelRow]) -> String {
+    let shared = |value: &dyn Fn(&ModelRow) -> String, what: &str| {
+        let first = rows.first().map(value).unwrap_or_default();
+        if rows.iter().all(|r| value(r) == first) { format!("{what} {first}") } else { format!("{what}: per row") }
+    };
+    [
+        shared(&|r| r.protocol.clone(), "protocol"),
+        shared(&|r| r.seed.to_string(), "seed"),
+        shared(&|r| r.gripper.clone(), "gripper"),
+        shared(&|r| r.mjgrasp_version.clone(), "mjgrasp"),
+        shared(&|r| r.mujoco_version.clone(), "MuJoCo"),
+        format!("95 % intervals: Wilson for rates, bootstrap over objects for differences ({DIFFERENCE_RESAMPLES} resamples, seed {DIFFERENCE_SEED})"),
+    ]
+    .join(" · ")
+}
 
 /// A table format.
 pub trait TableExport {
     fn file_name(&self) -> &'static str;
-    fn render(&self, rows: &[ModelRow]) -> Result<String>;
+    fn render(&self, table: &Table) -> Result<String>;
 }
 
 pub struct Markdown;
@@ -140,10 +256,21 @@ impl TableExport for Markdown {
         "table.md"
     }
 
-    fn render(&self, rows: &[ModelRow]) -> Result<String> {
-        let mut out = format!("| {} |\n|{}\n", HEADERS.join(" | "), "---|".repeat(HEADERS.len()));
-        for row in rows {
+    fn render(&self, table: &Table) -> Result<String> {
+        let mut out = format!("{}\n\n| {} |\n|{}\n", table.caption, HEADERS.join(" | "), "---|".repeat(HEADERS.len()));
+        for row in &table.models {
             let _ = writeln!(out, "| {} |", row.cells(" %", "±").join(" | "));
+        }
+        if !table.differences.is_empty() {
+            out.push_str("\n| difference | objects | success A − B [95 % CI] |\n|---|---|---|\n");
+            for d in &table.differences {
+                let f = &d.difference;
+                let _ =
+                    writeln!(out, "| {} − {} | {} | {:+.1} pp [{:+.1}, {:+.1}] |", d.a, d.b, f.objects, 100.0 * f.difference, 100.0 * f.low, 100.0 * f.high);
+            }
+        }
+        for note in table.notes() {
+            let _ = write!(out, "\n{note}\n");
         }
         Ok(out)
     }
@@ -154,16 +281,20 @@ impl TableExport for Latex {
         "table.tex"
     }
 
-    /// A booktabs table body (`\usepackage{booktabs}`).
-    fn render(&self, rows: &[ModelRow]) -> Result<String> {
-        let escape = |s: &str| s.replace('\\', "\\textbackslash{}").replace('_', "\\_").replace('%', "\\%").replace('&', "\\&");
-        let mut out = String::from("\\begin{tabular}{lrrrrrr}\n\\toprule\n");
-        let _ = writeln!(out, "Model & Success & Robust abs. & Robust rel. & FC abs. & FC rel. & EMD \\\\\n\\midrule");
-        for row in rows {
+    /// A booktabs table with its caption (`\usepackage{booktabs}`).
+    fn render(&self, table: &Table) -> Result<String> {
+        let escape = |s: &str| s.replace('\\', "\\textbackslash{}").replace('_', "\\_").replace('%', "\\%").replace('&', "\\&").replace('#', "\\#");
+        let mut out = format!("\\begin{{table}}\n\\caption{{{}}}\n\\begin{{tabular}}{{llrrrrrrrr}}\n\\toprule\n", escape(&table.caption));
+        let _ = writeln!(out, "{} \\\\\n\\midrule", HEADERS.map(escape).join(" & "));
+        for row in &table.models {
             let cells = row.cells("\\%", "$\\pm$");
-            let _ = writeln!(out, "{} & {} \\\\", escape(&cells[0]), cells[1..].join(" & "));
+            let _ = writeln!(out, "{} & {} & {} \\\\", escape(&cells[0]), escape(&cells[1]), cells[2..].join(" & ").replace("κ", "$\\kappa$"));
         }
         out.push_str("\\bottomrule\n\\end{tabular}\n");
+        for note in table.notes() {
+            let _ = writeln!(out, "\\\\ \\footnotesize {}", escape(&note));
+        }
+        out.push_str("\\end{table}\n");
         Ok(out)
     }
 }
@@ -174,28 +305,42 @@ impl TableExport for Csv {
     }
 
     /// Plain numbers (fractions), empty where not measured.
-    fn render(&self, rows: &[ModelRow]) -> Result<String> {
-        let mut out =
-            String::from("model,protocol,objects,grasps,success,robust_absolute,robust_relative,fc_absolute,fc_relative,emd_mean,emd_std,emd_dataset_mean\n");
+    fn render(&self, table: &Table) -> Result<String> {
+        let mut out = String::from(
+            "model,protocol,seed,gripper,mjgrasp_version,mujoco_version,objects,failed_objects,grasps,success,success_low,success_high,\
+             labelled,balanced_accuracy,precision,recall,cohen_kappa,robust_absolute,robust_relative,fc_absolute,fc_relative,emd_mean,emd_std,emd_dataset_mean\n",
+        );
         let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
-        for r in rows {
-            let quoted = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
+        let quoted = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
+        for r in &table.models {
+            let l = r.labels.as_ref();
+            let fields = [
                 quoted(&r.model),
                 quoted(&r.protocol),
-                r.objects,
-                r.grasps,
-                r.success,
+                r.seed.to_string(),
+                quoted(&r.gripper),
+                quoted(&r.mjgrasp_version),
+                quoted(&r.mujoco_version),
+                r.objects.to_string(),
+                r.failed_objects.len().to_string(),
+                r.grasps.to_string(),
+                r.success.rate.to_string(),
+                r.success.low.to_string(),
+                r.success.high.to_string(),
+                l.map_or(String::new(), |l| l.n.to_string()),
+                num(l.and_then(|l| l.balanced_accuracy)),
+                num(l.and_then(|l| l.precision).map(|p| p.rate)),
+                num(l.and_then(|l| l.recall).map(|p| p.rate)),
+                num(l.and_then(|l| l.cohen_kappa)),
                 num(r.robust_absolute),
                 num(r.robust_relative),
                 num(r.force_closure_absolute),
                 num(r.force_closure_relative),
                 num(r.emd_mean),
                 num(r.emd_std),
-                num(r.emd_dataset_mean)
-            );
+                num(r.emd_dataset_mean),
+            ];
+            let _ = writeln!(out, "{}", fields.join(","));
         }
         Ok(out)
     }
@@ -206,16 +351,16 @@ impl TableExport for Json {
         "table.json"
     }
 
-    fn render(&self, rows: &[ModelRow]) -> Result<String> {
-        Ok(serde_json::to_string_pretty(rows)? + "\n")
+    fn render(&self, table: &Table) -> Result<String> {
+        Ok(serde_json::to_string_pretty(table)? + "\n")
     }
 }
 
 /// Writes every table format into `out`; returns the Markdown for the terminal.
-pub fn write_tables(rows: &[ModelRow], out: &Path) -> Result<String> {
+pub fn write_tables(table: &Table, out: &Path) -> Result<String> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     for export in EXPORTS {
-        crate::atomic::write_atomic(&out.join(export.file_name()), export.render(rows)?.as_bytes())?;
+        crate::atomic::write_atomic(&out.join(export.file_name()), export.render(table)?.as_bytes())?;
     }
-    Markdown.render(rows)
+    Markdown.render(table)
 }

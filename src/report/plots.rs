@@ -219,7 +219,7 @@ where
     let width = 0.8 / n_models as f64;
     for (m, row) in data.rows.iter().enumerate() {
         let bars = classes.iter().enumerate().filter_map(|(c, class)| {
-            let rate = *row.success_by_class.get(class)?;
+            let rate = row.success_by_class.get(class)?.rate;
             let left = c as f64 - 0.4 + m as f64 * width;
             Some(Rectangle::new([(left, 0.0), (left + width * 0.9, 100.0 * rate)], colour(m).filled()))
         });

@@ -15,6 +15,7 @@ use crate::outcome::Outcome;
 use crate::protocol::{Protocol, ProtocolId};
 use crate::report::agreement::{Agreement, Confusion};
 use crate::report::record::GraspRecord;
+use crate::report::stats::{LabelAgreement, Rate};
 use crate::report::timings::RunTiming;
 use crate::scene::gripper::GripperInfo;
 use crate::shard::Shard;
@@ -26,10 +27,17 @@ pub struct Tally {
     pub grasps: u64,
     pub successes: u64,
     pub success_rate: f64,
+    /// The success rate with its n and Wilson 95 % interval; null without grasps (absent before 0.3).
+    #[serde(default)]
+    pub success: Option<Rate>,
     /// Failed grasps by the stage where they failed.
     pub failed_stages: BTreeMap<String, u64>,
     /// Against the dataset labels, for the grasps that have one.
     pub agreement: Option<Agreement>,
+    /// The same with its n: balanced accuracy, precision and recall (with Wilson intervals),
+    /// Cohen's κ (absent before 0.3).
+    #[serde(default)]
+    pub labels: Option<LabelAgreement>,
     /// When the protocol perturbs: grasps still held after the perturbations.
     pub robustness: Option<Robustness>,
     /// When the protocol computes grasp analytics: successful grasps in force closure.
@@ -83,7 +91,7 @@ pub struct EmdReport {
     pub dataset_grasps: usize,
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectError {
     pub object: String,
     pub error: String,
@@ -210,8 +218,10 @@ impl TallyCounter {
             grasps,
             successes,
             success_rate: share(successes, grasps),
+            success: Rate::of(successes, grasps),
             failed_stages: self.failed_stages.clone(),
             agreement: self.confusion.agreement(),
+            labels: LabelAgreement::of(&self.confusion),
             robustness,
             force_closure,
         }

@@ -4,16 +4,16 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use mjgrasp::batch::DEFAULT_STEP_BUDGET;
-use mjgrasp::geometry::decomposition::{AutoParams, CoacdParams, DecompositionParams, Preprocess, VhacdParams};
-use mjgrasp::inputs::conventions::GraspFormat;
-use mjgrasp::metrics::emd::EmdParams;
-use mjgrasp::protocol::PRESETS;
-use mjgrasp::shard::Shard;
-use mjgrasp::spec::{Setting, SettingNames};
+use crate::batch::DEFAULT_STEP_BUDGET;
+use crate::geometry::decomposition::{AutoParams, CoacdParams, DecompositionParams, Preprocess, VhacdParams};
+use crate::inputs::conventions::GraspFormat;
+use crate::metrics::emd::EmdParams;
+use crate::protocol::PRESETS;
+use crate::shard::Shard;
+use crate::spec::{Setting, SettingNames};
 
 #[derive(Parser)]
-#[command(name = "mjgrasp", version, about = "Deterministic MuJoCo evaluator for parallel-jaw grasps on ACRONYM objects")]
+#[command(name = "mjgrasp", version = crate::VERSION_LINE, about = "Deterministic MuJoCo evaluator for parallel-jaw grasps on ACRONYM objects")]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -113,7 +113,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "FILE")]
     pub mesh: Vec<PathBuf>,
     /// Density of objects given as a bare mesh, kg/m³ [default: ACRONYM's 150].
-    #[arg(long, default_value_t = mjgrasp::geometry::mass::ACRONYM_DENSITY)]
+    #[arg(long, default_value_t = crate::geometry::mass::ACRONYM_DENSITY)]
     pub density: f64,
     /// Protocol preset.
     #[arg(long, default_value = "lift", value_parser = PRESETS)]

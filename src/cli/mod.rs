@@ -1,0 +1,328 @@
+//! The `mjgrasp` command line, subcommand by subcommand over the library (options in
+//! [`options`]). The binary (`src/main.rs`) and the Python package's `python -m mjgrasp` both run
+//! [`main`]; they differ only in how a decomposition's child process is started. Exit status: 0
+//! when everything asked for was done, 1 when some objects failed (the others' results are kept),
+//! 2 when nothing was done or the command itself was wrong.
+
+pub mod options;
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow};
+use clap::Parser;
+
+use crate::batch::evaluate;
+use crate::geometry::cache::{HullCache, default_cache_dir};
+use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
+use crate::inputs::manifest::GraspSets;
+use crate::outcome::Outcome;
+use crate::protocol::Protocol;
+use crate::report::paper::{ModelRow, ModelRun, Table, write_tables};
+use crate::report::plots::{PlotData, write_plots};
+use crate::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
+
+use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HullsArgs, PrepareArgs, SceneArgs, default_threads};
+
+/// Writes to stdout; a closed pipe (`mjgrasp … | head`) ends the program quietly instead of panicking.
+fn write_stdout(args: std::fmt::Arguments) {
+    use std::io::Write;
+    if let Err(e) = std::io::stdout().write_fmt(args) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("mjgrasp: cannot write to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
+macro_rules! out {
+    ($($arg:tt)*) => { write_stdout(format_args!($($arg)*)) };
+}
+
+macro_rules! outln {
+    ($($arg:tt)*) => { write_stdout(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
+fn decomposition(args: &DecompositionArgs) -> Result<DecompositionParams> {
+    args.params().map_err(anyhow::Error::msg)
+}
+
+/// `worker` starts a decomposition's child process (this binary, or Python's `mjgrasp._worker`).
+fn decomposer(args: &DecompositionArgs, cache: Option<PathBuf>, worker: &Isolation) -> Result<Decomposer> {
+    Ok(Decomposer { params: decomposition(args)?, isolation: worker.clone(), cache: HullCache::new(cache.or_else(default_cache_dir)) })
+}
+
+fn protocol(name: &str) -> Result<Protocol> {
+    Protocol::preset(name).ok_or_else(|| anyhow!("unknown protocol {name}"))
+}
+
+fn eval(args: EvalArgs, worker: &Isolation) -> Result<Outcome> {
+    let spec = RunSpec {
+        dataset: args.dataset,
+        objects: args.objects.into_iter().chain(args.mesh).collect(),
+        subset: args.subset,
+        density: args.density,
+        grasps: args.grasps,
+        manifest: args.manifest,
+        format: args.format,
+        convention: args.convention,
+        gripper: args.gripper.gripper,
+        force_gripper: args.gripper.force_gripper,
+        protocol: args.protocol_file.map_or(ProtocolSource::Preset(args.protocol), ProtocolSource::File),
+        decomposition: decomposition(&args.decomposition)?,
+        threads: Some(args.threads),
+        seed: args.seed,
+        sample: args.sample,
+        emd: args.emd.params(),
+        shard: args.shard,
+        step_budget: args.step_budget,
+        cache: args.cache,
+        isolation: worker.clone(),
+        quiet: args.quiet,
+        ..RunSpec::new(args.out)
+    };
+    let mut outcome: Option<Outcome> = None;
+    for options in spec.runs()? {
+        let summary = evaluate(&options)?;
+        out!("{}", summary.human());
+        outln!("results: {}", options.out_dir.display());
+        outcome = Some(outcome.map_or(summary.outcome(), |o| o.and(summary.outcome())));
+    }
+    Ok(outcome.unwrap_or(Outcome::Nothing))
+}
+
+fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
+    use crate::prepare::{PrepareOptions, prepare};
+    let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
+    let dir = args.cache.or_else(default_cache_dir).context("no cache folder: pass --cache DIR (or set MJGRASP_CACHE)")?;
+    let options = PrepareOptions {
+        dataset_root: root,
+        objects: crate::shard::select(args.shard, &objects),
+        threads: crate::spec::threads(Some(args.threads))?,
+        density: crate::geometry::mass::ACRONYM_DENSITY,
+        decomposer: decomposer(&args.decomposition, Some(dir.clone()), worker)?,
+    };
+    outln!(
+        "{:<64} {:>8} {:>5} {:>9} {:>27} {:>27} {:>8}",
+        "object",
+        "seconds",
+        "parts",
+        "vol.ratio",
+        "excess mm p50/p95/max >1mm",
+        "missing mm p50/p95/max >1mm",
+        "parts"
+    );
+    let figures = |d: &crate::geometry::surface_error::Distances| format!("{:.2}/{:.2}/{:.1} {:.0}%", d.p50_mm, d.p95_mm, d.max_mm, 100.0 * d.beyond_1mm);
+    let totals = prepare(&options, |result| match result {
+        Ok(r) => {
+            let error = r.geometry.surface_error.as_ref();
+            outln!(
+                "{:<64} {:>8.2} {:>5} {:>9.3} {:>27} {:>27} {:>8}",
+                r.object,
+                r.seconds,
+                r.geometry.hull_count,
+                r.geometry.hull_volume_ratio,
+                error.map_or("-".into(), |e| figures(&e.excess)),
+                error.map_or("-".into(), |e| figures(&e.missing)),
+                if r.cached { "cached" } else { "computed" }
+            )
+        }
+        Err((object, e)) => eprintln!("error: {object}: {e:#}"),
+    })?;
+    outln!(
+        "{} objects ({} failed) in {:.1} s on {} threads; per-object times sum to {:.1} s (speed-up {:.2}); cache {}",
+        totals.objects,
+        totals.failed,
+        totals.wall_seconds,
+        options.threads,
+        totals.object_seconds,
+        totals.object_seconds / totals.wall_seconds.max(1e-9),
+        dir.display()
+    );
+    Ok(Outcome::of(totals.objects, totals.failed))
+}
+
+fn hulls(args: HullsArgs, worker: &Isolation) -> Result<Outcome> {
+    let decomposer = decomposer(&args.decomposition, args.cache, worker)?;
+    let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
+    let mut failed = 0;
+    for file in &objects {
+        if let Err(e) = write_hulls(file, &root, &decomposer, &args.out) {
+            eprintln!("mjgrasp: error: {e:#}");
+            failed += 1;
+        }
+    }
+    Ok(Outcome::of(objects.len(), failed))
+}
+
+/// One object's parts as OBJ files with their index, into `out/<object>/`.
+fn write_hulls(file: &Path, root: &Path, decomposer: &Decomposer, out: &Path) -> Result<()> {
+    use crate::geometry::decomposition::{Parts, hull_files};
+    use crate::inputs::object::ObjectSource;
+    let source = ObjectSource::read(file, root, crate::geometry::mass::ACRONYM_DENSITY)?;
+    let object = crate::object::PreparedObject::load(source, decomposer)?;
+    let error = object.geometry.surface_error.context("parts without a surface error")?;
+    let dir = out.join(&object.source.name);
+    hull_files::write_parts(&dir, &object.source.name, &decomposer.params, &Parts { hulls: object.hulls, error })?;
+    outln!("{}: {} parts, excess p95 {:.2} mm, missing p95 {:.2} mm", dir.display(), object.geometry.hull_count, error.excess.p95_mm, error.missing.p95_mm);
+    Ok(())
+}
+
+fn schedule(run: &Path, workers: &[usize], count: Option<usize>) -> Result<Outcome> {
+    use crate::pipeline::model::{per_object, pipeline, repeat};
+    let measured = crate::report::timings::read_timings(&run.join(crate::report::timings::TIMINGS_FILE))?;
+    if measured.is_empty() {
+        anyhow::bail!("{}: no timings recorded", run.display());
+    }
+    let objects = repeat(&measured, count.unwrap_or(measured.len()));
+    let grasps: usize = objects.iter().map(|o| o.grasp_seconds.len()).sum();
+    let prepare: f64 = objects.iter().map(|o| o.prepare_seconds).sum();
+    let trials: f64 = objects.iter().flat_map(|o| &o.grasp_seconds).sum();
+    let like = if objects.len() == measured.len() { String::new() } else { format!(" like its {} repeated", measured.len()) };
+    outln!("{}: {} objects{like}, {grasps} grasps; preparing {prepare:.1} s, trials {trials:.1} s of work", run.display(), objects.len());
+    if let Ok(text) = std::fs::read_to_string(run.join(crate::report::SUMMARY_FILE)) {
+        let summary: crate::report::summary::RunSummary = serde_json::from_str(&text).context("summary.json")?;
+        if let Some(t) = summary.timing {
+            outln!("measured: {} threads, wall {:.1} s, CPU {:.1} s, utilisation {:.2}", t.threads, t.wall_seconds, t.cpu_seconds, t.utilisation);
+        }
+    }
+    outln!("{:>8} {:>14} {:>12} {:>16} {:>12}", "workers", "pipeline wall", "utilisation", "per-object wall", "utilisation");
+    for &n in workers {
+        let (new, old) = (pipeline(&objects, n), per_object(&objects, n));
+        outln!("{n:>8} {:>12.1} s {:>12.3} {:>14.1} s {:>12.3}", new.wall_seconds, new.utilisation, old.wall_seconds, old.utilisation);
+    }
+    Ok(Outcome::Complete)
+}
+
+/// The tables and plots of the model runs that evaluated something; runs that evaluated nothing
+/// are named and left out, never shown as 0 %.
+fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path) -> Result<Outcome> {
+    let mut list: Vec<ModelRun> = models.iter().map(|m| ModelRun::parse(m)).collect();
+    if let Some(dir) = runs {
+        list.extend(ModelRun::discover(&dir)?);
+    }
+    if list.is_empty() {
+        anyhow::bail!("report needs model runs: name=folder arguments or --runs DIR");
+    }
+    let given = list.len();
+    let summaries = list.iter().map(|run| run.summary()).collect::<Result<Vec<_>>>()?;
+    let (kept, empty): (Vec<_>, Vec<_>) = list.into_iter().zip(summaries).partition(|(_, s)| !s.objects.is_empty());
+    for (run, summary) in &empty {
+        eprintln!("mjgrasp: warning: model {}: nothing evaluated ({} objects failed): left out of the report", run.name, summary.errors.len());
+    }
+    if kept.is_empty() {
+        anyhow::bail!("no model run evaluated any object: nothing to report");
+    }
+    let (list, summaries): (Vec<ModelRun>, Vec<_>) = kept.into_iter().unzip();
+    let rows = list.iter().map(ModelRow::of).collect::<Result<Vec<_>>>()?;
+    let table = Table::new(rows.clone(), empty.iter().map(|(run, _)| run.name.clone()).collect());
+    out!("{}", write_tables(&table, out)?);
+    let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
+    let plots = write_plots(&PlotData::read(&list, rows)?, out)?;
+    outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
+    for p in plots {
+        outln!("plot: {}", p.display());
+    }
+    for p in geometry {
+        outln!("geometry: {}", p.display());
+    }
+    Ok(Outcome::of(given, empty.len()))
+}
+
+fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
+    use crate::export::{SceneRequest, export_scene};
+    let (dataset, _) = resolve_objects(args.dataset, vec![args.object.clone()])?;
+    let grasps = match &args.grasps {
+        Some(file) => Some(GraspSets::for_object(&args.object, file.clone(), grasp_format(file, args.format)?, args.convention.as_deref())?),
+        None => None,
+    };
+    let hand = choose_gripper(args.gripper.as_deref(), grasps.as_ref(), true)?.gripper;
+    let request = SceneRequest { object: &args.object, dataset: &dataset, grasps: grasps.as_ref(), grasp: args.grasp };
+    let protocol = hand.runs(protocol(&args.protocol)?);
+    let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache, worker)?)?;
+    outln!("{}", written.display());
+    Ok(Outcome::Complete)
+}
+
+fn demo(out: &Path, grasps: usize, seed: u64, models: bool) -> Result<Outcome> {
+    if models {
+        let manifest = crate::demo::models::write_demo_models(out, grasps, seed, default_threads(), default_cache_dir())?;
+        outln!("{}", manifest.display());
+        return Ok(Outcome::Complete);
+    }
+    for h5 in crate::demo::write_demo_dataset(out, grasps, seed)? {
+        outln!("{}", h5.display());
+    }
+    let (spec, yaml) = crate::demo::write_mesh_only_object(out, grasps, seed)?;
+    outln!("{}\n{}", spec.display(), yaml.display());
+    Ok(Outcome::Complete)
+}
+
+fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
+    match cli.command {
+        Command::Eval(args) => eval(args, worker),
+        Command::Prepare(args) => prepare(args, worker),
+        Command::Hulls(args) => hulls(args, worker),
+        Command::DecomposeWorker { request, response } => {
+            crate::geometry::decomposition::child::serve(&request, &response)?;
+            Ok(Outcome::Complete)
+        }
+        Command::Schedule { run, workers, objects } => schedule(&run, &workers, objects),
+        Command::Scene(args) => scene(args, worker),
+        Command::Demo { out, grasps, seed, models } => demo(&out, grasps, seed, models),
+        Command::Merge { shards, out } => {
+            let summary = crate::merge::merge(&shards, &out)?;
+            out!("{}", summary.human());
+            outln!("results: {}", out.display());
+            Ok(summary.outcome())
+        }
+        Command::Report { models, runs, out } => report(models, runs, &out),
+        Command::Compare { a, b, json, list } => {
+            let comparison = crate::report::compare::compare(&a, &b)?;
+            out!("{}", comparison.human(list));
+            if let Some(path) = json {
+                std::fs::write(&path, serde_json::to_vec_pretty(&comparison)?).with_context(|| format!("{}: cannot write", path.display()))?;
+            }
+            Ok(if comparison.matched == 0 { Outcome::Nothing } else { Outcome::Complete })
+        }
+        Command::Protocol { name } => {
+            outln!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);
+            Ok(Outcome::Complete)
+        }
+    }
+}
+
+/// An error in the command line's words: a run specification's names the flags.
+fn describe(error: &anyhow::Error) -> String {
+    match error.downcast_ref::<SpecError>() {
+        Some(spec) => spec.message(&CliNames),
+        None => format!("{error:#}"),
+    }
+}
+
+/// Runs the command line `args` (the program's name first) and returns its exit status; `worker`
+/// starts decompositions' child processes.
+pub fn main(args: impl IntoIterator<Item = OsString>, worker: &Isolation) -> u8 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { Outcome::Nothing.exit_code() } else { 0 };
+        }
+    };
+    match run(cli, worker) {
+        Ok(outcome) => {
+            match outcome {
+                Outcome::Complete => {}
+                Outcome::Partial => eprintln!("mjgrasp: some of the work failed (said above); the rest is written"),
+                Outcome::Nothing => eprintln!("mjgrasp: error: nothing was evaluated"),
+            }
+            outcome.exit_code()
+        }
+        Err(e) => {
+            eprintln!("mjgrasp: error: {}", describe(&e));
+            Outcome::Nothing.exit_code()
+        }
+    }
+}
