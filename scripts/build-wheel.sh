@@ -23,7 +23,7 @@ maturin build --quiet --release --strip --zig --compatibility manylinux_2_28 --a
 wheel=$(ls "$raw"/mjgrasp-"$version"-*.whl)
 auditwheel show "$wheel" >&2
 auditwheel repair --exclude libmujoco.so.3.17.0 --plat manylinux_2_28_x86_64 -w target/wheels "$wheel" >&2
-maturin sdist --quiet --manifest-path python/Cargo.toml --out target/wheels >&2
+maturin sdist --manifest-path python/Cargo.toml --out target/wheels >&2
 repaired=$(ls target/wheels/mjgrasp-"$version"-*manylinux_2_28_x86_64*.whl)
 twine check --strict "$repaired" target/wheels/mjgrasp-"$version".tar.gz >&2
 echo "$repaired"

@@ -21,6 +21,7 @@ pub mod pipeline;
 pub mod prepare;
 pub mod progress;
 pub mod protocol;
+pub mod replay;
 pub mod report;
 pub mod scene;
 pub mod shard;

@@ -60,18 +60,18 @@ fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result
 /// Everything but the object list and the thread count that the records depend on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSettings {
-    protocol: Protocol,
-    gripper: GripperInfo,
-    seed: u64,
-    sample: Option<usize>,
-    step_budget: u64,
-    decomposition: DecompositionParams,
-    density: f64,
-    emd: EmdParams,
-    shard: Option<Shard>,
-    grasp_format: Option<String>,
-    grasp_convention: Option<FrameConvention>,
-    grasp_files: Option<BTreeMap<String, PathBuf>>,
+    pub protocol: Protocol,
+    pub gripper: GripperInfo,
+    pub seed: u64,
+    pub sample: Option<usize>,
+    pub step_budget: u64,
+    pub decomposition: DecompositionParams,
+    pub density: f64,
+    pub emd: EmdParams,
+    pub shard: Option<Shard>,
+    pub grasp_format: Option<String>,
+    pub grasp_convention: Option<FrameConvention>,
+    pub grasp_files: Option<BTreeMap<String, PathBuf>>,
 }
 
 impl RunSettings {
@@ -90,6 +90,20 @@ impl RunSettings {
             grasp_convention: o.grasp_sets.as_ref().and_then(|g| g.convention.clone()),
             grasp_files: o.grasp_sets.as_ref().map(|g| g.files.clone()),
         }
+    }
+
+    /// The settings a run wrote when it started.
+    pub fn read(path: &Path) -> Result<RunSettings> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read (is it a run's output folder?)", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not the run settings of this mjgrasp", path.display()))
+    }
+
+    /// The run's generated grasp sets, when it had them.
+    pub fn grasp_sets(&self) -> Result<Option<crate::inputs::manifest::GraspSets>> {
+        let Some(files) = &self.grasp_files else { return Ok(None) };
+        let name = self.grasp_format.as_deref().unwrap_or("acronym");
+        let format = serde_json::from_value(serde_json::Value::String(name.into())).with_context(|| format!("grasp format {name}"))?;
+        Ok(Some(crate::inputs::manifest::GraspSets { format, convention: self.grasp_convention.clone(), files: files.clone() }))
     }
 
     /// Writes the settings of a new run; for a resumed one, refuses other settings.

@@ -22,7 +22,7 @@ use crate::report::paper::{ModelRow, ModelRun, Table, write_tables};
 use crate::report::plots::{PlotData, write_plots};
 use crate::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
 
-use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HullsArgs, PrepareArgs, SceneArgs, default_threads};
+use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HullsArgs, PrepareArgs, ReplayArgs, SceneArgs, default_threads};
 
 /// Writes to stdout; a closed pipe (`mjgrasp … | head`) ends the program quietly instead of panicking.
 fn write_stdout(args: std::fmt::Arguments) {
@@ -245,6 +245,33 @@ fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
     Ok(Outcome::Complete)
 }
 
+fn replay(args: ReplayArgs, worker: &Isolation) -> Result<Outcome> {
+    if !(args.fps.is_finite() && args.fps > 0.0) {
+        anyhow::bail!("--fps {}: must be a positive number of frames per second", args.fps);
+    }
+    let stem = crate::inputs::dataset::object_stem(&args.object);
+    let out = args.out.unwrap_or_else(|| args.run.join("replays").join(format!("{stem}-{}.glb", args.grasp)));
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    let request = crate::replay::ReplayRequest {
+        run: &args.run,
+        object: &args.object,
+        dataset: args.dataset.as_deref(),
+        grasp: args.grasp,
+        out: &out,
+        fps: args.fps,
+        cache: args.cache,
+    };
+    let replayed = crate::replay::replay(&request, worker)?;
+    let verdict = match &replayed.record.failed_stage {
+        None => "held".to_string(),
+        Some(stage) => format!("failed at {stage}"),
+    };
+    outln!("{}: {} frames over {:.2} s; {verdict}, as recorded", out.display(), replayed.frames, replayed.seconds);
+    Ok(Outcome::Complete)
+}
+
 fn demo(out: &Path, grasps: usize, seed: u64, models: bool) -> Result<Outcome> {
     if models {
         let manifest = crate::demo::models::write_demo_models(out, grasps, seed, default_threads(), default_cache_dir())?;
@@ -270,6 +297,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
         }
         Command::Schedule { run, workers, objects } => schedule(&run, &workers, objects),
         Command::Scene(args) => scene(args, worker),
+        Command::Replay(args) => replay(args, worker),
         Command::Demo { out, grasps, seed, models } => demo(&out, grasps, seed, models),
         Command::Merge { shards, out } => {
             let summary = crate::merge::merge(&shards, &out)?;

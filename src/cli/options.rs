@@ -38,6 +38,9 @@ pub enum Command {
     },
     /// Write a self-contained MJCF of one trial, to open in MuJoCo's viewer.
     Scene(SceneArgs),
+    /// Simulate one recorded trial again (the run's protocol, gripper, seed and geometry), check
+    /// its verdict against the record, and write its trajectory as an animated glTF (.glb).
+    Replay(ReplayArgs),
     /// Write objects' collision parts as OBJ files with a JSON index (read back with --hulls).
     Hulls(HullsArgs),
     /// Decompose one mesh for a parent mjgrasp process (its isolation boundary; not for users).
@@ -372,6 +375,28 @@ pub struct SceneArgs {
     pub gripper: Option<String>,
     #[command(flatten)]
     pub decomposition: DecompositionArgs,
+}
+
+#[derive(clap::Args)]
+pub struct ReplayArgs {
+    /// The run's output folder (it holds run.json and grasps.jsonl).
+    pub run: PathBuf,
+    /// The object file the run evaluated (an ACRONYM .h5, a mesh or an object spec).
+    pub object: PathBuf,
+    /// The grasp's row in its input (the record's grasp_index).
+    pub grasp: usize,
+    /// The .glb to write [default: RUN/replays/<object>-<grasp>.glb].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Dataset root that `object/file` is relative to [default: the h5's grandparent folder].
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// Frames per second of the trajectory.
+    #[arg(long, default_value_t = 30.0)]
+    pub fps: f64,
+    /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]

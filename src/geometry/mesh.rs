@@ -89,4 +89,20 @@ impl TriMesh {
     pub fn write_obj(&self, path: &Path) -> Result<()> {
         std::fs::write(path, self.obj_text()).with_context(|| format!("{}: cannot write mesh", path.display()))
     }
+
+    /// Axis-aligned boxes, each (centre, half size), as one mesh of closed boxes.
+    pub fn boxes<'a>(boxes: impl IntoIterator<Item = &'a ([f64; 3], [f64; 3])>) -> TriMesh {
+        const FACES: [[u32; 3]; 12] =
+            [[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]];
+        let mut mesh = TriMesh { vertices: Vec::new(), triangles: Vec::new() };
+        for (c, h) in boxes {
+            let base = mesh.vertices.len() as u32;
+            for corner in 0..8 {
+                let sign = |bit: usize| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
+                mesh.vertices.push([c[0] + sign(2) * h[0], c[1] + sign(1) * h[1], c[2] + sign(0) * h[2]]);
+            }
+            mesh.triangles.extend(FACES.iter().map(|t| t.map(|i| base + i)));
+        }
+        mesh
+    }
 }

@@ -151,6 +151,17 @@ impl Gripper {
         protocol
     }
 
+    /// The gripper a report names (a bundled model's description, or a URDF gripper's spec).
+    pub fn from_info(info: &GripperInfo) -> Result<Gripper> {
+        if let Some(spec) = &info.spec {
+            return urdf::read_urdf_gripper(spec).map(Gripper::Urdf);
+        }
+        match MODELS.iter().find(|(_, m)| m.description == info.name) {
+            Some((named, _)) => Ok(Gripper::Named(*named)),
+            None => bail!("gripper {:?}: not a model of this mjgrasp (it bundles {})", info.name, MODELS.map(|(_, m)| m.description).join("; ")),
+        }
+    }
+
     /// A bundled model's name, or a spec file (`.json`) naming a URDF.
     pub fn from_arg(text: &str) -> Result<Gripper> {
         if let Some(named) = Named::find(text) {

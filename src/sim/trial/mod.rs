@@ -72,6 +72,47 @@ pub struct TrialOutcome {
 pub fn run_trial(world: &World, data: &mut Data, protocol: &Protocol, grasp: &Pose, seed: u64, step_budget: u64) -> TrialOutcome {
     let mut sim = Sim::start(world, data, protocol, grasp, seed);
     sim.step_budget = step_budget;
+    finish(&mut sim, protocol)
+}
+
+/// One frame of a trial's trajectory, in the world frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Seconds since the trial began.
+    pub time: f64,
+    /// The stage running (`start` before the first, `end` after the last).
+    pub stage: String,
+    pub hand: Pose,
+    /// The object body's frame (its mesh's frame).
+    pub object: Pose,
+    /// Each finger's opening, m.
+    pub fingers: [f64; 2],
+    /// Contacts of each finger with the object.
+    pub contacts: [u32; 2],
+}
+
+/// [`run_trial`], recording a [`Frame`] every `every` protocol steps (and at the start and end).
+/// The recording only reads the simulation: the outcome is the untraced one.
+pub fn run_trial_traced(
+    world: &World,
+    data: &mut Data,
+    protocol: &Protocol,
+    grasp: &Pose,
+    seed: u64,
+    step_budget: u64,
+    every: u64,
+) -> (TrialOutcome, Vec<Frame>) {
+    let mut sim = Sim::start(world, data, protocol, grasp, seed);
+    sim.step_budget = step_budget;
+    sim.trace = Some((every.max(1), Vec::new()));
+    sim.record_frame();
+    let outcome = finish(&mut sim, protocol);
+    sim.stage = "end";
+    sim.record_frame();
+    (outcome, sim.trace.take().map(|(_, frames)| frames).unwrap_or_default())
+}
+
+fn finish(sim: &mut Sim, protocol: &Protocol) -> TrialOutcome {
     let result = sim.run();
     let mut measurements = std::mem::take(&mut sim.measurements);
     measurements.hand_object_distance = Some(sim.hand_object_distance());
@@ -119,6 +160,10 @@ struct Sim<'w, 'd> {
     /// The running stage, when it must end with the object in both fingers: a trial whose
     /// object has left for good fails there at once instead of simulating the stage out.
     must_hold: Option<&'w str>,
+    /// The running stage's name, for the trajectory.
+    stage: &'w str,
+    /// Record a frame every so many steps, into these frames (replays only).
+    trace: Option<(u64, Vec<Frame>)>,
 }
 
 #[derive(Clone, Copy)]
@@ -175,6 +220,8 @@ impl<'w, 'd> Sim<'w, 'd> {
             analytics_seconds: 0.0,
             step_budget: u64::MAX,
             must_hold: None,
+            stage: "start",
+            trace: None,
         }
     }
 
@@ -189,6 +236,7 @@ impl<'w, 'd> Sim<'w, 'd> {
         for stage in &self.protocol.stages {
             let checked = self.protocol.check_contact_each_stage && !matches!(stage, Stage::Close { .. });
             self.must_hold = (checked && self.reference.is_some()).then(|| stage.name());
+            self.stage = stage.name();
             self.run_stage(stage)?;
             if checked {
                 self.check_held(stage.name())?;
@@ -212,6 +260,7 @@ impl<'w, 'd> Sim<'w, 'd> {
         let mut first_lost: Option<Failure> = None;
         for stage in &self.protocol.robustness {
             self.must_hold = self.protocol.check_contact_each_stage.then(|| stage.name());
+            self.stage = stage.name();
             self.run_stage(stage)?;
             if let Err(lost) = self.check_rule(Some(stage.name())) {
                 if self.protocol.check_contact_each_stage {
@@ -327,6 +376,9 @@ impl<'w, 'd> Sim<'w, 'd> {
             self.data.step();
         }
         self.steps += 1;
+        if self.trace.as_ref().is_some_and(|(every, _)| self.steps.is_multiple_of(*every)) {
+            self.record_frame();
+        }
         if self.steps > self.step_budget {
             return Err(fail("sim_error", format!("step budget of {} steps exceeded", self.step_budget)));
         }

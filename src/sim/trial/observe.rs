@@ -2,7 +2,7 @@
 
 use nalgebra::{Point3, Translation3, Vector3};
 
-use super::Sim;
+use super::{Frame, Sim};
 use crate::geometry::pose::{Pose, pose_from_mj};
 use crate::metrics::contact::Contact;
 use crate::metrics::quality::ContactSource;
@@ -98,5 +98,22 @@ impl Sim<'_, '_> {
         let xpos = self.data.xpos();
         let (h, o) = (xpos[self.world.ids.hand_body], xpos[self.world.ids.object_body]);
         ((h[0] - o[0]).powi(2) + (h[1] - o[1]).powi(2) + (h[2] - o[2]).powi(2)).sqrt()
+    }
+
+    /// Adds the current state to the trajectory being recorded.
+    pub(super) fn record_frame(&mut self) {
+        let q = self.data.qpos();
+        let b = self.world.ids.object_body;
+        let frame = Frame {
+            time: self.steps as f64 * self.protocol.physics.control_dt(),
+            stage: self.stage.to_string(),
+            hand: self.hand_pose(),
+            object: pose_from_mj(&self.data.xpos()[b], &self.data.xquat()[b]),
+            fingers: self.world.ids.finger_qpos.map(|a| q[a]),
+            contacts: self.finger_contacts(),
+        };
+        if let Some((_, frames)) = &mut self.trace {
+            frames.push(frame);
+        }
     }
 }
