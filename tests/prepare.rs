@@ -1,6 +1,7 @@
-//! `mjgrasp prepare` and the hull cache it fills: processes racing on one cache leave only valid
-//! entries, `eval` never decomposes what the cache holds, a read-only cache works, a corrupt
-//! entry is said and replaced. The demo objects at a coarse resolution keep it quick.
+//! `mjgrasp prepare` and the hull cache it fills: processes racing on one cache decompose each
+//! object once and leave only valid entries, a killed owner's decomposition is taken over, `eval`
+//! never decomposes what the cache holds, a read-only cache works, a corrupt entry is said and
+//! replaced. The demo objects at a coarse resolution keep it quick.
 
 mod common;
 
@@ -79,13 +80,16 @@ fn two_prepare_processes_racing_on_one_cache_leave_only_valid_entries() {
     let cache = dir.path().join("cache");
     // Same objects in the same order: both compute and write every entry at about the same time.
     let racers: Vec<_> = (0..2).map(|_| prepare(&dataset, &cache).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()).collect();
+    let mut computed = 0;
     for racer in racers {
         let out = racer.wait_with_output().unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let text = String::from_utf8_lossy(&out.stdout);
         assert!(text.contains("5 objects (0 failed)"), "{text}");
         assert!(!String::from_utf8_lossy(&out.stderr).contains("unusable cache entry"), "a racer read a torn entry");
+        computed += text.matches(" computed\n").count();
     }
+    assert_eq!(computed, 5, "each object decomposed once by the two processes together");
     let files = cache_files(&cache);
     assert_eq!(files.len(), 5, "one entry per demo object, no temporaries: {:?}", files.iter().map(|f| &f.0).collect::<Vec<_>>());
     for (name, entry) in &files {
@@ -164,4 +168,59 @@ fn a_corrupt_cache_entry_is_said_and_decomposed_again() {
     assert!(stderr(&out).contains(&format!("{}: unusable cache entry", entry.display())), "{}", stderr(&out));
     assert!(String::from_utf8_lossy(&out.stdout).contains("computed"));
     assert_eq!(std::fs::read(&entry).unwrap(), good, "the entry is rewritten whole");
+}
+
+/// `prepare` of the demo bowl with CoACD (a second or more: long enough to be caught holding its lock).
+fn prepare_bowl_with_coacd(dataset: &Path, cache: &Path) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_mjgrasp"));
+    let bowl = dataset.join("grasps/Bowl_demo_bowl_1.0.h5");
+    command.args(["prepare", "--cache", cache.to_str().unwrap(), "--decomposition", "coacd", "--coacd-preprocess-resolution", "40"]);
+    command.args(["--coacd-mcts-iterations", "80", bowl.to_str().unwrap()]).stdout(Stdio::piped()).stderr(Stdio::piped());
+    command
+}
+
+/// Waits until a lock file under `cache` names `pid` (its owner holds it from then on).
+fn wait_for_lock(cache: &Path, pid: u32) {
+    for _ in 0..400 {
+        let locks = std::fs::read_dir(cache.join("locks")).into_iter().flatten().flatten();
+        if locks.into_iter().any(|e| std::fs::read_to_string(e.path()).is_ok_and(|t| t.trim() == pid.to_string())) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
+    panic!("process {pid} never took a lock under {}", cache.display());
+}
+
+#[test]
+fn a_process_waits_for_another_decomposing_the_same_entry_and_takes_over_from_a_killed_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 2);
+
+    // Waiting: the second process reads what the first computed.
+    let cache = dir.path().join("cache");
+    let owner = prepare_bowl_with_coacd(&dataset, &cache).spawn().unwrap();
+    wait_for_lock(&cache, owner.id());
+    let waiter = prepare_bowl_with_coacd(&dataset, &cache).output().unwrap();
+    let owner = owner.wait_with_output().unwrap();
+    assert!(owner.status.success() && waiter.status.success(), "{}", String::from_utf8_lossy(&waiter.stderr));
+    assert!(String::from_utf8_lossy(&owner.stdout).contains(" computed\n"));
+    assert!(
+        String::from_utf8_lossy(&waiter.stderr).contains("is decomposing it into the cache; waiting for it"),
+        "{}",
+        String::from_utf8_lossy(&waiter.stderr)
+    );
+    assert!(String::from_utf8_lossy(&waiter.stdout).contains(" cached\n"), "decomposed once: {}", String::from_utf8_lossy(&waiter.stdout));
+
+    // A killed owner: its lock dies with it, and the next process decomposes at once.
+    let cache = dir.path().join("cache-killed");
+    let mut owner = prepare_bowl_with_coacd(&dataset, &cache).spawn().unwrap();
+    wait_for_lock(&cache, owner.id());
+    owner.kill().unwrap();
+    owner.wait().unwrap();
+    let started = std::time::Instant::now();
+    let next = prepare_bowl_with_coacd(&dataset, &cache).output().unwrap();
+    assert!(next.status.success(), "{}", String::from_utf8_lossy(&next.stderr));
+    assert!(String::from_utf8_lossy(&next.stdout).contains(" computed\n"), "{}", String::from_utf8_lossy(&next.stdout));
+    assert!(!String::from_utf8_lossy(&next.stderr).contains("waiting"), "a dead owner is not waited for");
+    eprintln!("took over a killed owner's decomposition and finished in {:.1} s", started.elapsed().as_secs_f64());
 }

@@ -6,9 +6,15 @@
 //! The key is a SHA-256 of the mesh's vertex and triangle bytes, the backend and its parameters
 //! (see [`crate::geometry::decomposition`]), so a changed mesh or setting never reuses a stale
 //! entry. An entry is written with [`crate::atomic::write_atomic`]: readers see the old entry,
-//! the new one, or none — never a torn one. Two processes computing the same entry both write
-//! valid bytes and the last rename wins.
+//! the new one, or none — never a torn one. A process about to compute an entry takes its lock
+//! (`<dir>/locks/<key>.lock`, an `flock` with the holder's pid written in it): another process
+//! wanting the same entry waits for it and then reads the entry instead of computing it again;
+//! the kernel drops the lock of a process that dies, so a killed owner's work is taken over at
+//! once. A cache whose locks cannot be made (read-only) is read without them.
 
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::os::fd::AsRawFd;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -57,6 +63,26 @@ impl HullCache {
         }
     }
 
+    /// The lock of `key`'s entry (`what` names it in messages), once no other process holds it:
+    /// a process that finds another one computing the same entry says so once and waits.
+    /// `None` when the cache has no folder or the lock cannot be made (a read-only cache).
+    pub fn lock(&self, key: &str, what: &str) -> Option<EntryLock> {
+        let path = self.dir.as_ref()?.join("locks").join(format!("{key}.lock"));
+        std::fs::create_dir_all(path.parent()?).ok()?;
+        let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).ok()?;
+        // SAFETY: flock on a descriptor this function owns; the lock goes with the descriptor.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+            let owner = std::fs::read_to_string(&path).unwrap_or_default();
+            eprintln!("mjgrasp: {what}: process {} is decomposing it into the cache; waiting for it ({})", owner.trim(), path.display());
+            // SAFETY: as above, now blocking until the holder finishes or dies.
+            if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
+                return None;
+            }
+        }
+        let _ = file.set_len(0).and_then(|()| write!(file, "{}", std::process::id()));
+        Some(EntryLock { _file: file })
+    }
+
     /// Stores `bytes` under `key`. A cache that cannot be written (read-only, full, not ours)
     /// is said once on stderr; the run goes on with what it computed.
     pub fn write(&self, key: &str, bytes: &[u8]) {
@@ -71,6 +97,11 @@ impl HullCache {
             eprintln!("mjgrasp: warning: cache {} cannot be written ({e:#}); decompositions are used but not stored", dir.display());
         }
     }
+}
+
+/// An entry's lock, held while it lives; closing the file (or the process ending) drops it.
+pub struct EntryLock {
+    _file: std::fs::File,
 }
 
 fn write_entry(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -163,25 +163,27 @@ impl Decomposer {
                 Ok(Decomposed { parts: Parts { error: surface_error(mesh, &hulls.hulls), hulls }, cached: false, backend: "given" })
             }
             DecompositionParams::Auto(auto) => {
-                let first = self.computed(mesh, &DecompositionParams::Vhacd(auto.vhacd.clone()))?;
+                let first = self.computed(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone()))?;
                 if first.parts.error.excess.p95_mm <= auto.target_excess_p95_mm {
                     return Ok(first);
                 }
-                self.computed(mesh, &DecompositionParams::Coacd(auto.coacd.clone()))
+                self.computed(mesh, name, &DecompositionParams::Coacd(auto.coacd.clone()))
             }
-            params => self.computed(mesh, params),
+            params => self.computed(mesh, name, params),
         }
     }
 
-    /// A backend's parts, from the cache or computed (and then stored).
-    fn computed(&self, mesh: &TriMesh, params: &DecompositionParams) -> Result<Decomposed> {
+    /// A backend's parts, from the cache or computed (and then stored) — once per cache: while
+    /// another process computes the same entry, this one waits for it and reads it.
+    fn computed(&self, mesh: &TriMesh, name: &str, params: &DecompositionParams) -> Result<Decomposed> {
         let backend = params.backend();
         let key = cache_key(mesh, params);
-        if let Some(bytes) = self.cache.read(&key) {
-            match cached(&bytes, params) {
-                Ok(parts) => return Ok(Decomposed { parts, cached: true, backend }),
-                Err(problem) => self.cache.report_invalid(&key, &problem),
-            }
+        if let Some(parts) = self.cached_entry(&key, params) {
+            return Ok(Decomposed { parts, cached: true, backend });
+        }
+        let _lock = self.cache.lock(&key, name);
+        if let Some(parts) = self.cached_entry(&key, params) {
+            return Ok(Decomposed { parts, cached: true, backend });
         }
         let parts = match &self.isolation {
             Isolation::InProcess => decompose_and_measure(mesh, params)?,
@@ -190,6 +192,12 @@ impl Decomposer {
         let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), parts: parts.clone() };
         self.cache.write(&key, &serde_json::to_vec(&entry)?);
         Ok(Decomposed { parts, cached: false, backend })
+    }
+
+    /// The cache's entry for `key`, when it holds a valid one for `params`.
+    fn cached_entry(&self, key: &str, params: &DecompositionParams) -> Option<Parts> {
+        let bytes = self.cache.read(key)?;
+        cached(&bytes, params).map_err(|problem| self.cache.report_invalid(key, &problem)).ok()
     }
 }
 
