@@ -14,8 +14,8 @@ if [ ! -x "$tools/bin/maturin" ]; then
   "$tools/bin/python" -m pip install --quiet "maturin>=1.7,<2" "ziglang==0.13.*" "auditwheel>=6" patchelf twine
 fi
 export PATH="$PWD/$tools/bin:$PATH"
-version=$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -1)
-grep -q "^version = \"$version\"" python/pyproject.toml || { echo "python/pyproject.toml's version is not $version" >&2; exit 1; }
+# The workspace's one version (Cargo.toml [workspace.package]); maturin gives it to the wheel.
+version=$(sed -n '/^\[workspace.package\]/,/^\[/s/^version = "\(.*\)"/\1/p' Cargo.toml)
 raw=target/wheels/raw
 rm -rf "$raw" && mkdir -p "$raw"
 maturin build --quiet --release --strip --zig --compatibility manylinux_2_28 --auditwheel skip \

@@ -187,30 +187,34 @@ pub struct Table {
     /// Protocol, seed, gripper and versions when the rows share them, and how intervals are made.
     pub caption: String,
     pub models: Vec<ModelRow>,
-    /// Every pair of models, in row order.
+    /// Every pair of models with two or more objects in common, in row order.
     pub differences: Vec<ModelDifference>,
+    /// The pairs with fewer, said.
+    pub unpaired: Vec<String>,
     /// Model runs that evaluated nothing, left out (never a 0 % row).
     pub left_out: Vec<String>,
 }
 
 impl Table {
     pub fn new(models: Vec<ModelRow>, left_out: Vec<String>) -> Table {
-        let mut differences = Vec::new();
+        let (mut differences, mut unpaired) = (Vec::new(), Vec::new());
         for (i, a) in models.iter().enumerate() {
             for b in &models[i + 1..] {
                 let paired: Vec<PairedObject> =
                     a.per_object.iter().filter_map(|(object, &counts)| Some(PairedObject { a: counts, b: *b.per_object.get(object)? })).collect();
-                if let Some(difference) = bootstrap_difference(&paired, DIFFERENCE_RESAMPLES, DIFFERENCE_SEED) {
-                    differences.push(ModelDifference { a: a.model.clone(), b: b.model.clone(), difference });
+                match bootstrap_difference(&paired, DIFFERENCE_RESAMPLES, DIFFERENCE_SEED) {
+                    Some(difference) => differences.push(ModelDifference { a: a.model.clone(), b: b.model.clone(), difference }),
+                    None => unpaired.push(format!("{} − {}: {} object(s) in common, too few for an interval over objects.", a.model, b.model, paired.len())),
                 }
             }
         }
-        Table { caption: caption(&models), models, differences, left_out }
+        Table { caption: caption(&models), models, differences, unpaired, left_out }
     }
 
     /// The notes under a table: failed objects and runs left out.
     fn notes(&self) -> Vec<String> {
         let mut notes: Vec<String> = self.left_out.iter().map(|m| format!("Left out: model {m} evaluated no object.")).collect();
+        notes.extend(self.unpaired.iter().map(|u| format!("Difference {u}")));
         for row in &self.models {
             for e in &row.failed_objects {
                 notes.push(format!("Model {}: object {} failed and is in no figure ({}).", row.model, e.object, e.error.lines().next().unwrap_or("")));

@@ -53,6 +53,7 @@ pub struct PairedObject {
 
 /// The difference of two pooled success rates (a − b) over the objects both evaluated, with a
 /// percentile bootstrap interval: objects drawn with replacement, `resamples` times, seeded.
+/// `None` for fewer than two objects, over which no interval can be drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Difference {
     pub objects: usize,
@@ -64,6 +65,9 @@ pub struct Difference {
 }
 
 pub fn bootstrap_difference(objects: &[PairedObject], resamples: usize, seed: u64) -> Option<Difference> {
+    if objects.len() < 2 {
+        return None;
+    }
     let pooled = |picked: &mut dyn Iterator<Item = &PairedObject>| {
         let (mut a, mut b) = ((0u64, 0u64), (0u64, 0u64));
         for o in picked {
