@@ -18,7 +18,7 @@ use crate::inputs::conventions::GraspFormat;
 use crate::inputs::dataset::dataset_objects;
 use crate::inputs::manifest::{GraspSets, Subset, read_manifest};
 use crate::metrics::emd::EmdParams;
-use crate::protocol::{PRESETS, Protocol, ProtocolId};
+use crate::protocol::{Protocol, ProtocolId};
 use crate::scene::gripper::{ChosenGripper, Gripper, Named};
 use crate::shard::Shard;
 
@@ -175,15 +175,16 @@ impl RunSpec {
     }
 }
 
+/// What a preset name must be.
+const PRESET_RULE: &str = "not a preset (lift, acronym, se3dif, full, thesis)";
+
 impl ProtocolSource {
     /// The protocol and what it is: a preset as defined, or custom (named, hashed).
     pub fn resolve(&self) -> Result<(Protocol, ProtocolId), SpecError> {
         let protocol = match self {
-            ProtocolSource::Preset(name) => Protocol::preset(name).ok_or_else(|| SpecError::OutOfRange {
-                setting: Setting::Protocol,
-                value: name.clone(),
-                rule: "not a preset (lift, acronym, se3dif, full, thesis)",
-            })?,
+            ProtocolSource::Preset(name) => {
+                Protocol::preset(name).ok_or_else(|| SpecError::OutOfRange { setting: Setting::Protocol, value: name.clone(), rule: PRESET_RULE })?
+            }
             ProtocolSource::File(path) => {
                 let read = || -> anyhow::Result<serde_json::Value> {
                     let text = std::fs::read_to_string(path)?;
@@ -197,7 +198,6 @@ impl ProtocolSource {
             }
             ProtocolSource::Value(value) => strict::from_value(value.clone(), Setting::Protocol)?,
         };
-        debug_assert_eq!(PRESETS.len(), 5, "the rule above lists every preset");
         let id = protocol.id();
         Ok((protocol, id))
     }
@@ -310,6 +310,7 @@ fn made_for(sets: &GraspSets) -> Result<Option<(String, String)>, SpecError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::protocol::PRESETS;
 
     #[test]
     fn zero_threads_and_samples_are_refused_and_none_means_every_core() {
@@ -319,6 +320,13 @@ mod tests {
         spec.objects = vec!["x.h5".into()];
         spec.sample = Some(0);
         assert_eq!(spec.runs().err().unwrap().to_string(), "sample 0: must be at least 1");
+    }
+
+    #[test]
+    fn an_unknown_preset_is_refused_naming_every_preset() {
+        assert!(PRESETS.iter().all(|p| PRESET_RULE.contains(p)));
+        let e = ProtocolSource::Preset("lift2".into()).resolve().unwrap_err().to_string();
+        assert_eq!(e, format!("protocol lift2: {PRESET_RULE}"));
     }
 
     #[test]
