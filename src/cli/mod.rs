@@ -215,11 +215,11 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path) -> Result<Outc
         anyhow::bail!("no model run evaluated any object: nothing to report");
     }
     let (list, summaries): (Vec<ModelRun>, Vec<_>) = kept.into_iter().unzip();
-    let rows = list.iter().map(ModelRow::of).collect::<Result<Vec<_>>>()?;
+    let rows = list.iter().zip(&summaries).map(|(run, summary)| ModelRow::of(run, summary)).collect::<Result<Vec<_>>>()?;
     let table = Table::new(rows.clone(), empty.iter().map(|(run, _)| run.name.clone()).collect());
     out!("{}", write_tables(&table, out)?);
     let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
-    let plots = write_plots(&PlotData::read(&list, rows)?, out)?;
+    let plots = write_plots(&PlotData::read(&list, &summaries, rows)?, out)?;
     outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
     for p in plots {
         outln!("plot: {}", p.display());
@@ -312,7 +312,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
             if let Some(path) = json {
                 std::fs::write(&path, serde_json::to_vec_pretty(&comparison)?).with_context(|| format!("{}: cannot write", path.display()))?;
             }
-            Ok(if comparison.matched == 0 { Outcome::Nothing } else { Outcome::Complete })
+            Ok(Outcome::Complete)
         }
         Command::Protocol { name } => {
             outln!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);

@@ -88,9 +88,8 @@ pub struct ModelRow {
 }
 
 impl ModelRow {
-    /// The row of a run that evaluated at least one object.
-    pub fn of(run: &ModelRun) -> Result<ModelRow> {
-        let s = run.summary()?;
+    /// The row of a run (its `summary`) that evaluated at least one object.
+    pub fn of(run: &ModelRun, s: &RunSummary) -> Result<ModelRow> {
         let t = &s.total;
         let success = Rate::of(t.successes, t.grasps).with_context(|| format!("model {}: no grasp evaluated", run.name))?;
         let emd: Vec<_> = s.objects.iter().filter_map(|o| o.emd.as_ref()).collect();

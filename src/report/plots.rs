@@ -12,6 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::report::paper::{ModelRow, ModelRun};
+use crate::report::summary::RunSummary;
 
 const FONT: &str = "sans-serif";
 /// The figure in SVG pixels (100 per inch: 9 × 6 in).
@@ -47,12 +48,12 @@ pub struct PlotData {
 }
 
 impl PlotData {
-    pub fn read(runs: &[ModelRun], rows: Vec<ModelRow>) -> Result<PlotData> {
+    /// The runs' data, their summaries already read.
+    pub fn read(runs: &[ModelRun], summaries: &[RunSummary], rows: Vec<ModelRow>) -> Result<PlotData> {
         let mut emd = Vec::new();
         let mut sigma = Vec::new();
         let mut stages = Vec::new();
-        for run in runs {
-            let summary = run.summary()?;
+        for (run, summary) in runs.iter().zip(summaries) {
             stages.push((summary.total.grasps, summary.total.failed_stages.clone()));
             emd.push(summary.objects.iter().filter_map(|o| o.emd.as_ref().map(|e| (o.object.clone(), e.to_dataset.mean, e.dataset_baseline.mean))).collect());
             let mut points = Vec::new();
