@@ -1,5 +1,6 @@
 """PEP 517 backend: maturin's, after fetching the libmujoco 3.17.0 that mujoco-rs links against
-(scripts/fetch-mujoco.sh, idempotent: the PyPI wheel's library into third_party/mujoco/lib)."""
+(scripts/fetch-mujoco.sh, idempotent: the PyPI wheel's library into third_party/mujoco/lib) and
+the three.js modules the HTML report inlines (scripts/fetch-three.sh, from npm)."""
 import os
 import subprocess
 
@@ -9,15 +10,16 @@ from maturin import build_wheel as _build_wheel, build_editable as _build_editab
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def _fetch_mujoco():
-    subprocess.run([os.path.join(_ROOT, "scripts", "fetch-mujoco.sh")], check=True)
+def _fetch_native_parts():
+    for script in ("fetch-mujoco.sh", "fetch-three.sh"):
+        subprocess.run([os.path.join(_ROOT, "scripts", script)], check=True)
 
 
 def build_wheel(wheel_directory, config_settings=None, metadata_directory=None):
-    _fetch_mujoco()
+    _fetch_native_parts()
     return _build_wheel(wheel_directory, config_settings, metadata_directory)
 
 
 def build_editable(wheel_directory, config_settings=None, metadata_directory=None):
-    _fetch_mujoco()
+    _fetch_native_parts()
     return _build_editable(wheel_directory, config_settings, metadata_directory)

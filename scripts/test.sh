@@ -4,9 +4,11 @@
 # wheel (scripts/build-wheel.sh), installed into .venv for python/tests (which compare it with the
 # binary), and installed again into a scratch venv outside the checkout with no Rust toolchain on
 # PATH for python/wheel-tests (scripts/test-wheel.sh). Tests that need the ACRONYM dev set use
-# ../shared/acronym (or $MJGRASP_ACRONYM): skipped without it, failed without it under CI=true.
+# ../shared/acronym (or $MJGRASP_ACRONYM): skipped without it, failed without it under CI=true;
+# the HTML report's browser test needs chromium-headless-shell, installed here where missing.
 # Arguments go to `cargo test`.
 source "$(dirname "$0")/env.sh"
+scripts/fetch-chromium.sh
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets --quiet -- -D warnings
 python3 scripts/module-graph.py > /dev/null

@@ -83,7 +83,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunSummary> {
     writer.flush()?;
     let first = &shards[0].summary;
     let timings: Vec<RunTiming> = shards.iter().filter_map(|s| s.summary.timing).collect();
-    let merged = RunSummary { shard: None, inputs, objects, errors, total: total.tally(), timing: RunTiming::combined(&timings), ..first.clone() };
+    let sources = shards.iter().flat_map(|s| s.summary.sources.clone()).collect();
+    let merged = RunSummary { shard: None, inputs, sources, objects, errors, total: total.tally(), timing: RunTiming::combined(&timings), ..first.clone() };
     merged.write(&out.join(SUMMARY_FILE))?;
     Ok(merged)
 }

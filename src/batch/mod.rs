@@ -8,7 +8,7 @@ mod job;
 pub mod resume;
 
 use std::collections::HashSet;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use rand::SeedableRng;
@@ -132,6 +132,8 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         decomposition: options.decomposition.clone(),
         shard: options.shard,
         inputs: objects.iter().map(|h5| object_stem(h5)).collect(),
+        sources: objects.iter().map(|file| (object_stem(file), absolute(file))).collect(),
+        dataset: Some(absolute(&options.dataset_root)),
         total: writer.total.tally(),
         objects: writer.summaries,
         errors: writer.errors,
@@ -139,6 +141,11 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     };
     summary.write(&options.out_dir.join(SUMMARY_FILE))?;
     Ok(summary)
+}
+
+/// `path` from the root, as the run found it (unchanged if the working folder cannot be read).
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
 /// The seed of one grasp's trial: from the run seed, the object and the row, so that a grasp

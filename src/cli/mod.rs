@@ -18,11 +18,14 @@ use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation}
 use crate::inputs::manifest::GraspSets;
 use crate::outcome::Outcome;
 use crate::protocol::Protocol;
+use crate::replay::page::PageRequest;
+use crate::report::HTML_FILE;
 use crate::report::paper::{ModelRow, ModelRun, Table, write_tables};
-use crate::report::plots::{PlotData, write_plots};
+use crate::report::plots::{PlotData, SvgPlot, svg_plots, write_plots};
+use crate::report::summary::RunSummary;
 use crate::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
 
-use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HullsArgs, PrepareArgs, ReplayArgs, SceneArgs, default_threads};
+use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HtmlArgs, HullsArgs, PrepareArgs, ReplayArgs, SceneArgs, default_threads};
 
 /// Writes to stdout; a closed pipe (`mjgrasp … | head`) ends the program quietly instead of panicking.
 fn write_stdout(args: std::fmt::Arguments) {
@@ -87,9 +90,49 @@ fn eval(args: EvalArgs, worker: &Isolation) -> Result<Outcome> {
         let summary = evaluate(&options)?;
         out!("{}", summary.human());
         outln!("results: {}", options.out_dir.display());
-        outcome = Some(outcome.map_or(summary.outcome(), |o| o.and(summary.outcome())));
+        let mut done = summary.outcome();
+        if args.html.html {
+            done = done.and(run_page(&options.out_dir, summary, &args.html, options.cache_dir.clone(), worker)?);
+        }
+        outcome = Some(outcome.map_or(done, |o| o.and(done)));
     }
     Ok(outcome.unwrap_or(Outcome::Nothing))
+}
+
+/// `eval --html`: the run's own page, `report.html` in its folder.
+fn run_page(dir: &Path, summary: RunSummary, html: &HtmlArgs, cache: Option<PathBuf>, worker: &Isolation) -> Result<Outcome> {
+    if summary.objects.is_empty() {
+        eprintln!("mjgrasp: warning: {}: no report.html, nothing was evaluated", dir.display());
+        return Ok(Outcome::Nothing);
+    }
+    let run = ModelRun::parse(&dir.to_string_lossy());
+    let row = ModelRow::of(&run, &summary)?;
+    let table = Table::new(vec![row.clone()], Vec::new());
+    let (runs, summaries) = (vec![run], vec![summary]);
+    let plots = svg_plots(&PlotData::read(&runs, &summaries, vec![row])?)?;
+    write_page(&runs, &summaries, &table, &plots, &dir.join(HTML_FILE), html, cache, worker)
+}
+
+/// Writes the HTML page and says what it holds; replays that could not be made make the
+/// command's outcome partial.
+#[allow(clippy::too_many_arguments)]
+fn write_page(
+    runs: &[ModelRun],
+    summaries: &[RunSummary],
+    table: &Table,
+    plots: &[SvgPlot],
+    out: &Path,
+    html: &HtmlArgs,
+    cache: Option<PathBuf>,
+    worker: &Isolation,
+) -> Result<Outcome> {
+    let request = PageRequest { runs, summaries, table, plots, out, replays: html.replays, cache };
+    let written = crate::replay::page::write_page(&request, worker)?;
+    for note in &written.notes {
+        eprintln!("mjgrasp: warning: {note}");
+    }
+    outln!("page: {} ({:.1} MB, {} replays)", out.display(), written.bytes as f64 / 1e6, written.replays);
+    Ok(if written.notes.is_empty() { Outcome::Complete } else { Outcome::Partial })
 }
 
 fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
@@ -197,7 +240,7 @@ fn schedule(run: &Path, workers: &[usize], count: Option<usize>) -> Result<Outco
 
 /// The tables and plots of the model runs that evaluated something; runs that evaluated nothing
 /// are named and left out, never shown as 0 %.
-fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path) -> Result<Outcome> {
+fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path, html: &HtmlArgs, cache: Option<PathBuf>, worker: &Isolation) -> Result<Outcome> {
     let mut list: Vec<ModelRun> = models.iter().map(|m| ModelRun::parse(m)).collect();
     if let Some(dir) = runs {
         list.extend(ModelRun::discover(&dir)?);
@@ -219,7 +262,8 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path) -> Result<Outc
     let table = Table::new(rows.clone(), empty.iter().map(|(run, _)| run.name.clone()).collect());
     out!("{}", write_tables(&table, out)?);
     let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
-    let plots = write_plots(&PlotData::read(&list, &summaries, rows)?, out)?;
+    let data = PlotData::read(&list, &summaries, rows)?;
+    let plots = write_plots(&data, out)?;
     outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
     for p in plots {
         outln!("plot: {}", p.display());
@@ -227,7 +271,12 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path) -> Result<Outc
     for p in geometry {
         outln!("geometry: {}", p.display());
     }
-    Ok(Outcome::of(given, empty.len()))
+    let outcome = Outcome::of(given, empty.len());
+    if !html.html {
+        return Ok(outcome);
+    }
+    let page = write_page(&list, &summaries, &table, &svg_plots(&data)?, &out.join(HTML_FILE), html, cache, worker)?;
+    Ok(outcome.and(page))
 }
 
 fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
@@ -288,7 +337,7 @@ fn demo(out: &Path, grasps: usize, seed: u64, models: bool) -> Result<Outcome> {
 
 fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
     match cli.command {
-        Command::Eval(args) => eval(args, worker),
+        Command::Eval(args) => eval(*args, worker),
         Command::Prepare(args) => prepare(args, worker),
         Command::Hulls(args) => hulls(args, worker),
         Command::DecomposeWorker { request, response } => {
@@ -305,7 +354,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
             outln!("results: {}", out.display());
             Ok(summary.outcome())
         }
-        Command::Report { models, runs, out } => report(models, runs, &out),
+        Command::Report { models, runs, out, html, cache } => report(models, runs, &out, &html, cache, worker),
         Command::Compare { a, b, json, list } => {
             let comparison = crate::report::compare::compare(&a, &b)?;
             out!("{}", comparison.human(list));

@@ -22,7 +22,7 @@ pub struct Cli {
 #[derive(Subcommand)]
 pub enum Command {
     /// Simulate grasps and write per-grasp records (grasps.jsonl) and a summary (summary.json).
-    Eval(EvalArgs),
+    Eval(Box<EvalArgs>),
     /// Fill the hull cache for a dataset's objects in parallel (what `eval` would decompose).
     Prepare(PrepareArgs),
     /// Predict a run's wall time and utilisation on other worker counts from its timings.jsonl.
@@ -86,6 +86,11 @@ pub enum Command {
         /// Output folder for the tables and plots.
         #[arg(long)]
         out: PathBuf,
+        #[command(flatten)]
+        html: HtmlArgs,
+        /// Decomposition cache the replays read [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
+        #[arg(long)]
+        cache: Option<PathBuf>,
     },
     /// Compare two result files (or output folders) grasp by grasp.
     Compare {
@@ -171,11 +176,24 @@ pub struct EvalArgs {
     /// No progress bar or progress lines.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub html: HtmlArgs,
     /// Object files to evaluate: ACRONYM .h5, meshes, object specs [default: all under --dataset].
     pub objects: Vec<PathBuf>,
 }
 
 /// Which hand judges the grasps.
+#[derive(clap::Args)]
+pub struct HtmlArgs {
+    /// Also write report.html: one self-contained page with the tables, the plots, every object's
+    /// row (sortable, filterable) and a 3D viewer of chosen replays.
+    #[arg(long)]
+    pub html: bool,
+    /// Replays on the page: disagreements with labels, failures of each stage, successes.
+    #[arg(long, value_name = "N", default_value_t = 20, requires = "html")]
+    pub replays: usize,
+}
+
 #[derive(clap::Args)]
 pub struct GripperArgs {
     /// franka, robotiq-2f-85, robotiq-2f-140, or a gripper spec (JSON naming a URDF) [default:

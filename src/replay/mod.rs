@@ -4,6 +4,7 @@
 //! stage, with the stage boundaries and contacts — written as an animated glTF binary ([`glb`]).
 
 pub mod glb;
+pub mod page;
 
 use std::path::{Path, PathBuf};
 

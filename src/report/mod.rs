@@ -4,6 +4,7 @@
 pub mod agreement;
 pub mod compare;
 pub mod geometry;
+pub mod html;
 pub mod jsonl;
 pub mod paper;
 pub mod plots;
@@ -17,3 +18,5 @@ pub const RESULTS_FILE: &str = "grasps.jsonl";
 /// The settings a run's results depend on, written when it starts and compared on resume.
 pub const SETTINGS_FILE: &str = "run.json";
 pub const SUMMARY_FILE: &str = "summary.json";
+/// The HTML report of `report --html` and `eval --html`.
+pub const HTML_FILE: &str = "report.html";

@@ -129,7 +129,7 @@ impl ModelRow {
     }
 
     /// The printed cells, in [`HEADERS`]' order.
-    fn cells(&self, percent: &str, plus_minus: &str) -> [String; 10] {
+    pub(crate) fn cells(&self, percent: &str, plus_minus: &str) -> [String; 10] {
         let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}{percent}", 100.0 * v));
         let emd = match (self.emd_mean, self.emd_std) {
             (Some(m), Some(s)) => format!("{m:.3} {plus_minus} {s:.3}"),
@@ -160,11 +160,11 @@ impl ModelRow {
 }
 
 /// `72.5 % [68.1, 76.5]`.
-fn interval(r: &Rate, percent: &str) -> String {
+pub(crate) fn interval(r: &Rate, percent: &str) -> String {
     format!("{:.1}{percent} [{:.1}, {:.1}]", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high)
 }
 
-const HEADERS: [&str; 10] =
+pub(crate) const HEADERS: [&str; 10] =
     ["model", "protocol", "objects", "grasps", "success [95 % CI]", "bal. acc. / κ vs labels", "robust abs", "robust rel", "FC abs / rel", "EMD"];
 
 /// Resamples of the bootstrap over objects for differences between models, and its seed.
@@ -211,7 +211,7 @@ impl Table {
     }
 
     /// The notes under a table: failed objects and runs left out.
-    fn notes(&self) -> Vec<String> {
+    pub(crate) fn notes(&self) -> Vec<String> {
         let mut notes: Vec<String> = self.left_out.iter().map(|m| format!("Left out: model {m} evaluated no object.")).collect();
         notes.extend(self.unpaired.iter().map(|u| format!("Difference {u}")));
         for row in &self.models {

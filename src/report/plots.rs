@@ -80,23 +80,48 @@ fn register_font() {
     });
 }
 
-/// Writes emd, sigma and success_by_class as .png and .svg into `out`; returns the files written.
-pub fn write_plots(data: &PlotData, out: &Path) -> Result<Vec<std::path::PathBuf>> {
+/// The plots, by name in drawing order.
+const PLOTS: [(&str, Plot); 4] = [("emd", Plot::Emd), ("sigma", Plot::Sigma), ("success_by_class", Plot::Classes), ("failure_stages", Plot::Stages)];
+
+/// One plot drawn as SVG text (what the HTML report inlines).
+pub struct SvgPlot {
+    pub name: &'static str,
+    pub svg: String,
+}
+
+/// Every plot there is something to draw for, as SVG.
+pub fn svg_plots(data: &PlotData) -> Result<Vec<SvgPlot>> {
     register_font();
+    let mut drawn = Vec::new();
+    for (name, plot) in PLOTS {
+        let mut svg = String::new();
+        let has_data = {
+            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+            let has_data = plot.draw(data, &root, Px(1.0))?;
+            root.present().map_err(|e| anyhow!("{name}.svg: {e}"))?;
+            has_data
+        };
+        if has_data {
+            drawn.push(SvgPlot { name, svg });
+        }
+    }
+    Ok(drawn)
+}
+
+/// Writes every plot with data as .svg and .png into `out` (removing an earlier report's plot
+/// that has no data now); returns the files written.
+pub fn write_plots(data: &PlotData, out: &Path) -> Result<Vec<std::path::PathBuf>> {
+    let svgs = svg_plots(data)?;
     let mut written = Vec::new();
-    for (name, plot) in [("emd", Plot::Emd), ("sigma", Plot::Sigma), ("success_by_class", Plot::Classes), ("failure_stages", Plot::Stages)] {
+    for (name, plot) in PLOTS {
         let svg_path = out.join(format!("{name}.svg"));
         let png_path = out.join(format!("{name}.png"));
-        let drawn = {
-            let root = SVGBackend::new(&svg_path, SIZE).into_drawing_area();
-            let drawn = plot.draw(data, &root, Px(1.0))?;
-            root.present().map_err(|e| anyhow!("{}: {e}", svg_path.display()))?;
-            drawn
-        };
-        if !drawn {
+        let Some(drawn) = svgs.iter().find(|p| p.name == name) else {
             let _ = std::fs::remove_file(&svg_path);
+            let _ = std::fs::remove_file(&png_path);
             continue;
-        }
+        };
+        crate::atomic::write_atomic(&svg_path, drawn.svg.as_bytes())?;
         {
             let px = Px(PNG_SCALE);
             let root = BitMapBackend::new(&png_path, (px.u(SIZE.0), px.u(SIZE.1))).into_drawing_area();

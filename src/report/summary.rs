@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
@@ -114,6 +114,12 @@ pub struct RunSummary {
     pub shard: Option<Shard>,
     /// The objects this run was given, in order (evaluated or failed).
     pub inputs: Vec<String>,
+    /// Each input's file, absolute, by stem, and the dataset root that resolves an ACRONYM file's
+    /// mesh: what `replay` and `report --html` read the objects from again (absent before 0.3.1).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub sources: BTreeMap<String, PathBuf>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dataset: Option<PathBuf>,
     pub objects: Vec<ObjectSummary>,
     /// Pooled over all objects.
     pub total: Tally,
