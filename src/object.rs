@@ -5,9 +5,10 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::cache::HullCache;
 use crate::geometry::decomposition::{Decomposer, Decomposition};
 use crate::geometry::mass::MassProperties;
-use crate::geometry::mass::{mesh_mass_properties, winding_mass_properties};
+use crate::geometry::mass::{cached_winding_mass_properties, mesh_mass_properties};
 use crate::geometry::mesh::TriMesh;
 use crate::geometry::pose::Pose;
 use crate::geometry::surface_error::SurfaceError;
@@ -77,7 +78,7 @@ impl PreparedObject {
             *v = (source.up * nalgebra::Vector3::from(*v)).into();
         }
         let extents_m = holdable_extents(&mesh, &source)?;
-        let (mesh_volume, mass, mass_source) = mass_properties(&source, &mesh)?;
+        let (mesh_volume, mass, mass_source) = mass_properties(&source, &mesh, &decomposer.cache)?;
         let started = Instant::now();
         let decomposed = decomposer.parts(&mesh, &source.name).with_context(|| format!("{}: convex decomposition failed", source.mesh_path.display()))?;
         let (parts, decomposition_cached) = (decomposed.parts, decomposed.cached);
@@ -144,12 +145,16 @@ fn holdable_extents(mesh: &TriMesh, source: &ObjectSource) -> Result<[f64; 3]> {
 }
 
 /// The mesh's volume and the object's mass properties: what the file gives, the rest from the
-/// mesh — by signed tetrahedra when it is closed; over its winding number, with a warning, when not.
-fn mass_properties(source: &ObjectSource, mesh: &TriMesh) -> Result<(f64, MassProperties, MassOrigin)> {
+/// mesh — by signed tetrahedra when it is closed; over its winding number, with a warning, when not
+/// (that integral is kept in `cache`).
+fn mass_properties(source: &ObjectSource, mesh: &TriMesh, cache: &HullCache) -> Result<(f64, MassProperties, MassOrigin)> {
     let degenerate = || format!("{}: degenerate mesh", source.mesh_path.display());
     let watertight = mesh.is_watertight();
-    let (volume, unit) =
-        if watertight { mesh_mass_properties(mesh, 1.0).with_context(degenerate)? } else { winding_mass_properties(mesh, 1.0).with_context(degenerate)? };
+    let (volume, unit) = if watertight {
+        mesh_mass_properties(mesh, 1.0).with_context(degenerate)?
+    } else {
+        cached_winding_mass_properties(mesh, cache).with_context(degenerate)?
+    };
     if let Some(given) = source.mass.complete() {
         return Ok((volume, given, MassOrigin::File));
     }

@@ -5,7 +5,10 @@
 
 use anyhow::{Result, bail};
 use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
+use crate::geometry::cache::HullCache;
 use crate::geometry::mesh::TriMesh;
 
 /// Mass properties of the object in the scaled mesh frame (inertia about the COM, mesh axes).
@@ -57,34 +60,154 @@ fn from_moments(volume: f64, first: Vector3<f64>, second: Matrix3<f64>, density:
 
 /// Grid cells along the bounding box's longest side for [`winding_mass_properties`].
 pub const WINDING_GRID: usize = 96;
+/// The side, in cells, of the blocks the grid is cut into (a power of two; blocks run in parallel).
+const TOP_BLOCK: usize = 16;
+/// A block of cells is classified at once — all inside or all outside — when no triangle comes
+/// within twice its half-diagonal and the winding number at its centre is farther than this from ½.
+const UNIFORM_MARGIN: f64 = 0.25;
 
 /// Volume (m³) and mass properties at `density` of the solid a mesh's winding number encloses,
-/// integrated over cells of a grid with [`WINDING_GRID`] cells along the longest side.
+/// integrated over cells of a grid with [`WINDING_GRID`] cells along the longest side (a cell is
+/// inside where the winding number at its centre is ≥ ½). Blocks of cells far from every triangle
+/// are classified from their centre alone and only the others are split in eight, down to single
+/// cells — a few queries per cell near the surface instead of one per cell — and the blocks of
+/// [`TOP_BLOCK`]³ cells run in parallel, summed in a fixed order so the result never depends on
+/// the threads.
 pub fn winding_mass_properties(mesh: &TriMesh, density: f64) -> Result<(f64, MassProperties)> {
     let winding = crate::geometry::winding::WindingNumber::new(mesh);
-    let (lo, hi) = mesh.bounds();
-    let longest = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
-    let h = longest / WINDING_GRID as f64;
-    let cells = [0, 1, 2].map(|i| (((hi[i] - lo[i]) / h).ceil() as usize).max(1));
-    let (mut volume, mut first, mut second) = (0.0, Vector3::zeros(), Matrix3::zeros());
-    let cell_volume = h * h * h;
-    for i in 0..cells[0] {
-        for j in 0..cells[1] {
-            for k in 0..cells[2] {
-                let p = Vector3::new(lo[0] + (i as f64 + 0.5) * h, lo[1] + (j as f64 + 0.5) * h, lo[2] + (k as f64 + 0.5) * h);
-                if winding.at(&p) >= 0.5 {
-                    volume += cell_volume;
-                    first += cell_volume * p;
-                    // A cube's own second moments about its centre: h²/12 per axis.
-                    second += cell_volume * (p * p.transpose() + Matrix3::identity() * h * h / 12.0);
-                }
-            }
-        }
-    }
-    if volume <= 0.0 {
+    let grid = Grid::around(mesh);
+    let blocks: Vec<[usize; 3]> = (0..grid.cells[0])
+        .step_by(TOP_BLOCK)
+        .flat_map(|i| (0..grid.cells[1]).step_by(TOP_BLOCK).flat_map(move |j| (0..grid.cells[2]).step_by(TOP_BLOCK).map(move |k| [i, j, k])))
+        .collect();
+    let parts: Vec<Moments> = blocks
+        .par_iter()
+        .map(|&origin| {
+            let mut moments = Moments::default();
+            grid.integrate(&winding, origin, TOP_BLOCK, &mut moments);
+            moments
+        })
+        .collect();
+    let total = parts.iter().fold(Moments::default(), |sum, m| sum.plus(m));
+    if total.volume <= 0.0 {
         bail!("its winding number encloses no volume: it is flat or inside out");
     }
-    Ok((volume, from_moments(volume, first, second, density)))
+    Ok((total.volume, from_moments(total.volume, total.first, total.second, density)))
+}
+
+/// [`winding_mass_properties`] at unit density, read from `cache` when a run stored it for this
+/// mesh (the integral is the costly part of reading a large open mesh), else computed and stored.
+pub fn cached_winding_mass_properties(mesh: &TriMesh, cache: &HullCache) -> Result<(f64, MassProperties)> {
+    let key = mesh.digest(b"mjgrasp-winding-mass-v1", &(WINDING_GRID as u64).to_le_bytes());
+    if let Some(entry) = cache.read(&key).and_then(|bytes| serde_json::from_slice::<UnitMass>(&bytes).ok()) {
+        return Ok(entry.properties());
+    }
+    let (volume, unit) = winding_mass_properties(mesh, 1.0)?;
+    let entry = UnitMass { volume, com: unit.com, inertia: unit.inertia.as_slice().try_into().expect("3 × 3") };
+    cache.write(&key, &serde_json::to_vec(&entry).expect("numbers serialise"));
+    Ok((volume, unit))
+}
+
+/// A cache entry: volume (m³), centre of mass and inertia at unit density (column-major).
+#[derive(Serialize, Deserialize)]
+struct UnitMass {
+    volume: f64,
+    com: [f64; 3],
+    inertia: [f64; 9],
+}
+
+impl UnitMass {
+    fn properties(&self) -> (f64, MassProperties) {
+        (self.volume, MassProperties { mass: self.volume, com: self.com, inertia: Matrix3::from_column_slice(&self.inertia) })
+    }
+}
+
+/// The grid of cubes [`winding_mass_properties`] integrates over.
+struct Grid {
+    lo: Vector3<f64>,
+    /// A cell's side.
+    h: f64,
+    cells: [usize; 3],
+}
+
+/// Volume, first moment ∫ x dV and second moments ∫ x xᵀ dV of the cells found inside.
+#[derive(Clone, Copy)]
+struct Moments {
+    volume: f64,
+    first: Vector3<f64>,
+    second: Matrix3<f64>,
+}
+
+impl Default for Moments {
+    fn default() -> Self {
+        Moments { volume: 0.0, first: Vector3::zeros(), second: Matrix3::zeros() }
+    }
+}
+
+impl Moments {
+    fn plus(self, other: &Moments) -> Moments {
+        Moments { volume: self.volume + other.volume, first: self.first + other.first, second: self.second + other.second }
+    }
+}
+
+impl Grid {
+    fn around(mesh: &TriMesh) -> Grid {
+        let (lo, hi) = mesh.bounds();
+        let longest = (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max);
+        let h = longest / WINDING_GRID as f64;
+        let cells = [0, 1, 2].map(|i| (((hi[i] - lo[i]) / h).ceil() as usize).max(1));
+        Grid { lo: Vector3::from(lo), h, cells }
+    }
+
+    /// The centre of the cell at `index`, or of the block of `size` cells from it.
+    fn centre(&self, index: [usize; 3], size: usize) -> Vector3<f64> {
+        self.lo + Vector3::from(index.map(|i| i as f64 + size as f64 / 2.0)) * self.h
+    }
+
+    /// Adds the inside cells of the block of `size` cells at `origin` (clipped to the grid).
+    fn integrate(&self, winding: &crate::geometry::winding::WindingNumber, origin: [usize; 3], size: usize, moments: &mut Moments) {
+        let end = [0, 1, 2].map(|a| (origin[a] + size).min(self.cells[a]));
+        if (0..3).any(|a| origin[a] >= end[a]) {
+            return;
+        }
+        if size == 1 {
+            if winding.at(&self.centre(origin, 1)) >= 0.5 {
+                self.add_cell(origin, moments);
+            }
+            return;
+        }
+        let centre = self.centre(origin, size);
+        let half_diagonal = size as f64 * self.h * 3f64.sqrt() / 2.0;
+        if winding.clear_of(&centre, half_diagonal) {
+            let w = winding.at(&centre);
+            if (w - 0.5).abs() > UNIFORM_MARGIN {
+                if w > 0.5 {
+                    for i in origin[0]..end[0] {
+                        for j in origin[1]..end[1] {
+                            for k in origin[2]..end[2] {
+                                self.add_cell([i, j, k], moments);
+                            }
+                        }
+                    }
+                }
+                return;
+            }
+        }
+        let half = size / 2;
+        for child in 0..8 {
+            let offset = [child & 1, (child >> 1) & 1, (child >> 2) & 1];
+            self.integrate(winding, [0, 1, 2].map(|a| origin[a] + offset[a] * half), half, moments);
+        }
+    }
+
+    fn add_cell(&self, index: [usize; 3], moments: &mut Moments) {
+        let p = self.centre(index, 1);
+        let cell_volume = self.h.powi(3);
+        moments.volume += cell_volume;
+        moments.first += cell_volume * p;
+        // A cube's own second moments about its centre: h²/12 per axis.
+        moments.second += cell_volume * (p * p.transpose() + Matrix3::identity() * self.h * self.h / 12.0);
+    }
 }
 
 #[cfg(test)]
@@ -113,6 +236,26 @@ mod tests {
         // Signed tetrahedra cannot: the missing face takes its share of the volume with it.
         let (v_open, _) = mesh_mass_properties(&open, 1000.0).unwrap();
         assert!((v_open - v_exact).abs() / v_exact > 0.1);
+    }
+
+    #[test]
+    fn blocks_classified_at_once_count_the_cells_one_query_per_cell_would() {
+        // A shallow bowl with every 7th triangle gone: open, with holes the winding number spans.
+        let mut mesh = crate::demo::shapes::vessel(0.05, 0.07, 0.025, 0.004);
+        mesh.triangles = mesh.triangles.iter().enumerate().filter(|(i, _)| i % 7 != 3).map(|(_, t)| *t).collect();
+        let (volume, _) = winding_mass_properties(&mesh, 1.0).unwrap();
+        let winding = crate::geometry::winding::WindingNumber::new(&mesh);
+        let grid = Grid::around(&mesh);
+        let mut inside = 0usize;
+        for i in 0..grid.cells[0] {
+            for j in 0..grid.cells[1] {
+                for k in 0..grid.cells[2] {
+                    inside += (winding.at(&grid.centre([i, j, k], 1)) >= 0.5) as usize;
+                }
+            }
+        }
+        assert!(inside > 1000);
+        assert_eq!((volume / grid.h.powi(3)).round() as usize, inside);
     }
 
     #[test]

@@ -17,6 +17,26 @@ pub struct TriMesh {
 pub const MIN_EXTENT: f64 = 1e-3;
 
 impl TriMesh {
+    /// SHA-256 (hex) of `tag`, the vertex and triangle bytes and `extra`: a cache key that
+    /// changes with the mesh and with whatever `extra` holds (settings).
+    pub fn digest(&self, tag: &[u8], extra: &[u8]) -> String {
+        use sha2::{Digest, Sha256};
+        let mut hasher = Sha256::new();
+        hasher.update(tag);
+        for v in &self.vertices {
+            for c in v {
+                hasher.update(c.to_le_bytes());
+            }
+        }
+        for t in &self.triangles {
+            for i in t {
+                hasher.update(i.to_le_bytes());
+            }
+        }
+        hasher.update(extra);
+        hasher.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
     /// Checks indices, finiteness and size; see the module doc.
     pub fn validate(&self) -> Result<()> {
         if self.triangles.is_empty() {

@@ -65,6 +65,28 @@ impl WindingNumber {
     }
 }
 
+impl WindingNumber {
+    /// Whether no triangle comes within `radius` of `p`. Judged by the tree's bounding spheres,
+    /// so `false` may be a near miss; `true` is certain.
+    pub fn clear_of(&self, p: &Vector3<f64>, radius: f64) -> bool {
+        if self.nodes.is_empty() {
+            return true;
+        }
+        let mut stack = vec![0usize];
+        while let Some(k) = stack.pop() {
+            let node = &self.nodes[k];
+            if (node.centre - p).norm() >= node.radius + radius {
+                continue;
+            }
+            if node.leaf {
+                return false;
+            }
+            stack.extend([node.start, node.end]);
+        }
+        true
+    }
+}
+
 /// Builds the node for `tris[start..end]`, its children first; returns its index.
 fn build(tris: &mut [[Vector3<f64>; 3]], start: usize, end: usize, nodes: &mut Vec<Node>) -> usize {
     let slice = &tris[start..end];
@@ -117,5 +139,8 @@ mod tests {
         assert!(w.at(&Vector3::new(0.0295, 0.0, 0.06)) > 0.9);
         assert!(w.at(&Vector3::new(0.0305, 0.0, 0.06)) < 0.1);
         assert!(w.at(&Vector3::new(3.0, 1.0, 2.0)).abs() < 1e-3);
+        assert!(!w.clear_of(&Vector3::new(0.0305, 0.0, 0.06), 0.01));
+        assert!(w.clear_of(&Vector3::new(0.2, 0.0, 0.06), 0.05));
+        assert!(w.clear_of(&Vector3::new(3.0, 1.0, 2.0), 1.0));
     }
 }

@@ -17,7 +17,6 @@ use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::geometry::cache::HullCache;
 use crate::geometry::mesh::TriMesh;
@@ -250,20 +249,7 @@ pub fn check_parts(hulls: &[Vec<[f64; 3]>]) -> Result<(), String> {
 }
 
 fn cache_key(mesh: &TriMesh, params: &DecompositionParams) -> String {
-    let mut hasher = Sha256::new();
-    hasher.update(b"mjgrasp-hulls-v3");
-    for v in &mesh.vertices {
-        for c in v {
-            hasher.update(c.to_le_bytes());
-        }
-    }
-    for t in &mesh.triangles {
-        for i in t {
-            hasher.update(i.to_le_bytes());
-        }
-    }
-    hasher.update(serde_json::to_vec(params).expect("params serialise"));
-    hasher.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    mesh.digest(b"mjgrasp-hulls-v3", &serde_json::to_vec(params).expect("params serialise"))
 }
 
 pub fn hull_volume(points: &[[f64; 3]]) -> f64 {
