@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::cache::HullCache;
-use crate::geometry::decomposition::{Decomposer, Decomposition};
+use crate::geometry::decomposition::{Candidate, Decomposer, Decomposition};
 use crate::geometry::mass::MassProperties;
 use crate::geometry::mass::{cached_winding_mass_properties, mesh_mass_properties};
 use crate::geometry::mesh::TriMesh;
@@ -66,6 +66,9 @@ pub struct GeometryStats {
     /// The backend that made the parts (`auto` chooses per object): vhacd, coacd or given.
     #[serde(default)]
     pub parts_from: String,
+    /// `auto`: the backends it measured and their excess p95, mm (absent before 0.3.1).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub auto_tried: Vec<Candidate>,
     /// How far the parts are from the mesh surface, both ways, mm (absent before 0.2).
     #[serde(default)]
     pub surface_error: Option<SurfaceError>,
@@ -92,6 +95,7 @@ impl PreparedObject {
             mass_kg: Some(mass.mass),
             extents_m: Some(extents_m),
             parts_from: decomposed.backend.into(),
+            auto_tried: decomposed.tried,
             surface_error: Some(parts.error),
         };
         Ok(Self { source, mesh, hulls, mass, geometry, timings })

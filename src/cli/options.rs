@@ -241,7 +241,7 @@ pub enum Backend {
     Vhacd,
     /// CoACD (its C library, fetched by scripts/fetch-coacd.sh).
     Coacd,
-    /// V-HACD, and CoACD for an object whose V-HACD parts miss --excess-target-mm.
+    /// V-HACD; CoACD where V-HACD misses --excess-target-mm and CoACD is closer to the surface.
     Auto,
 }
 

@@ -31,7 +31,7 @@ pub use vhacd::VhacdParams;
 pub enum DecompositionParams {
     Vhacd(VhacdParams),
     Coacd(CoacdParams),
-    /// V-HACD, and CoACD for an object whose V-HACD parts miss the error target.
+    /// V-HACD, and CoACD for an object whose V-HACD parts miss the error target and whose CoACD parts are closer.
     Auto(AutoParams),
     /// Parts read from `DIR/<object>/` (`mjgrasp hulls` writes them; another tool may).
     Given {
@@ -40,7 +40,8 @@ pub enum DecompositionParams {
 }
 
 /// `auto`: the parts of V-HACD when their excess p95 (docs/geometry.md) is within the target,
-/// else CoACD's. On the dev set, targets from 2.5 to 3.5 mm made the same choice.
+/// else whichever of V-HACD's and CoACD's has the lower excess p95 — never CoACD's when they are
+/// worse. On the dev set, targets from 2.5 to 3.5 mm made the same choice.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct AutoParams {
@@ -139,6 +140,12 @@ pub enum Isolation {
     ChildProcess { program: PathBuf, args: Vec<String> },
 }
 
+impl Decomposed {
+    fn candidate(&self) -> Candidate {
+        Candidate { backend: self.backend.into(), excess_p95_mm: self.parts.error.excess.p95_mm }
+    }
+}
+
 /// Makes, measures and caches the parts of objects with one setting.
 pub struct Decomposer {
     pub params: DecompositionParams,
@@ -151,6 +158,15 @@ pub struct Decomposed {
     pub parts: Parts,
     pub cached: bool,
     pub backend: &'static str,
+    /// `auto`: every backend it measured, with its parts' excess p95 (mm), in the order tried.
+    pub tried: Vec<Candidate>,
+}
+
+/// A backend `auto` measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    pub backend: String,
+    pub excess_p95_mm: f64,
 }
 
 impl Decomposer {
@@ -159,14 +175,19 @@ impl Decomposer {
         match &self.params {
             DecompositionParams::Given { dir } => {
                 let hulls = hull_files::read_parts(&dir.join(name))?;
-                Ok(Decomposed { parts: Parts { error: surface_error(mesh, &hulls.hulls), hulls }, cached: false, backend: "given" })
+                Ok(Decomposed { parts: Parts { error: surface_error(mesh, &hulls.hulls), hulls }, cached: false, backend: "given", tried: Vec::new() })
             }
             DecompositionParams::Auto(auto) => {
-                let first = self.computed(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone()))?;
-                if first.parts.error.excess.p95_mm <= auto.target_excess_p95_mm {
-                    return Ok(first);
+                let vhacd = self.computed(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone()))?;
+                let mut tried = vec![vhacd.candidate()];
+                if vhacd.parts.error.excess.p95_mm <= auto.target_excess_p95_mm {
+                    return Ok(Decomposed { tried, ..vhacd });
                 }
-                self.computed(mesh, name, &DecompositionParams::Coacd(auto.coacd.clone()))
+                let coacd = self.computed(mesh, name, &DecompositionParams::Coacd(auto.coacd.clone()))?;
+                tried.push(coacd.candidate());
+                let cached = vhacd.cached && coacd.cached;
+                let better = if coacd.parts.error.excess.p95_mm < vhacd.parts.error.excess.p95_mm { coacd } else { vhacd };
+                Ok(Decomposed { tried, cached, ..better })
             }
             params => self.computed(mesh, name, params),
         }
@@ -178,11 +199,11 @@ impl Decomposer {
         let backend = params.backend();
         let key = cache_key(mesh, params);
         if let Some(parts) = self.cached_entry(&key, params) {
-            return Ok(Decomposed { parts, cached: true, backend });
+            return Ok(Decomposed { parts, cached: true, backend, tried: Vec::new() });
         }
         let _lock = self.cache.lock(&key, name);
         if let Some(parts) = self.cached_entry(&key, params) {
-            return Ok(Decomposed { parts, cached: true, backend });
+            return Ok(Decomposed { parts, cached: true, backend, tried: Vec::new() });
         }
         let parts = match &self.isolation {
             Isolation::InProcess => decompose_and_measure(mesh, params)?,
@@ -190,7 +211,7 @@ impl Decomposer {
         };
         let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), parts: parts.clone() };
         self.cache.write(&key, &serde_json::to_vec(&entry)?);
-        Ok(Decomposed { parts, cached: false, backend })
+        Ok(Decomposed { parts, cached: false, backend, tried: Vec::new() })
     }
 
     /// The cache's entry for `key`, when it holds a valid one for `params`.
@@ -254,4 +275,35 @@ fn cache_key(mesh: &TriMesh, params: &DecompositionParams) -> String {
 
 pub fn hull_volume(points: &[[f64; 3]]) -> f64 {
     crate::geometry::mass::mesh_mass_properties(&TriMesh::convex_hull(points), 1.0).map(|(v, _)| v).unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::surface_error::Distances;
+
+    /// Stores parts for `params` whose excess p95 is `p95` mm, so the decomposer reads them.
+    fn store(cache: &HullCache, mesh: &TriMesh, params: DecompositionParams, p95: f64) {
+        let distances = |p95_mm| Distances { p50_mm: 0.0, p95_mm, max_mm: p95_mm, beyond_1mm: 0.0 };
+        let cube = (0..8).map(|i| [i & 1, (i >> 1) & 1, (i >> 2) & 1].map(|b| 0.1 * b as f64)).collect();
+        let error = SurfaceError { excess: distances(p95), missing: distances(0.0), samples: 100, watertight: true };
+        let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), parts: Parts { hulls: Decomposition { hulls: vec![cube] }, error } };
+        cache.write(&cache_key(mesh, &params), &serde_json::to_vec(&entry).unwrap());
+    }
+
+    #[test]
+    fn auto_takes_coacd_only_where_its_parts_are_closer_to_the_surface() {
+        let mesh = crate::demo::shapes::box_mesh(0.1, 0.1, 0.1);
+        let auto = AutoParams::default();
+        for (vhacd, coacd, chosen, tried) in [(5.0, 12.0, "vhacd", 2), (5.0, 1.0, "coacd", 2), (2.0, 0.5, "vhacd", 1)] {
+            let dir = tempfile::tempdir().unwrap();
+            let cache = HullCache::new(Some(dir.path().to_path_buf()));
+            store(&cache, &mesh, DecompositionParams::Vhacd(auto.vhacd.clone()), vhacd);
+            store(&cache, &mesh, DecompositionParams::Coacd(auto.coacd.clone()), coacd);
+            let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation: Isolation::InProcess, cache };
+            let got = decomposer.parts(&mesh, "box").unwrap();
+            assert_eq!((got.backend, got.tried.len(), got.cached), (chosen, tried, true), "V-HACD {vhacd} mm, CoACD {coacd} mm");
+            assert_eq!(got.tried[0], Candidate { backend: "vhacd".into(), excess_p95_mm: vhacd });
+        }
+    }
 }
