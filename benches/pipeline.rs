@@ -1,7 +1,8 @@
 //! `cargo bench --bench pipeline`: the batch pipeline on the ACRONYM dev set (../shared/acronym
-//! or $MJGRASP_ACRONYM; about 8 minutes on 2 cores). Prints, for the 11 dev objects × 100 grasps
-//! of `acronym` on 2 threads with an empty and a warm hull cache: wall time, CPU time and
-//! utilisation; whether the records are byte-identical across 1 and 2 threads, cold and warm;
+//! or $MJGRASP_ACRONYM; about 8 minutes on 2 cores with `-- --decomposition vhacd`, an hour with
+//! the default `auto`, whose CoACD runs are the cold run's cost). Prints, for the 11 dev objects ×
+//! 100 grasps of `acronym` on 2 threads with an empty and a warm hull cache: wall time, CPU time
+//! and utilisation, the cold/warm CPU ratio and the decomposition's share of the cold run's CPU; whether the records are byte-identical across 1 and 2 threads, cold and warm;
 //! the schedule model for 64 workers (pipeline and the old per-object schedule); `prepare`'s wall
 //! time against the sum of its per-object times; and the peak memory of runs on one mug, two mugs
 //! and 24 objects, cold and warm (resident memory of the process and its children, sampled).
@@ -92,6 +93,25 @@ fn timing_line(label: &str, out: &Path) {
     println!("{label:<22} wall {:>6.1} s   CPU {:>6.1} s   utilisation {:.3}", t.wall_seconds, t.cpu_seconds, t.utilisation);
 }
 
+/// What a cold run pays beyond a warm one: the cold/warm CPU ratio, and the decomposition's
+/// share of the cold run's CPU time (its workers' decomposition seconds; a decomposition runs on
+/// one core).
+fn cold_cost(cold: &Path, warm: &Path) {
+    let (c, w) = (summary(cold).timing.expect("timing"), summary(warm).timing.expect("timing"));
+    let decomposing: f64 = std::fs::read_to_string(cold.join("timings.jsonl"))
+        .unwrap()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|row| row["decomposition_seconds"].as_f64())
+        .sum();
+    println!(
+        "cold/warm CPU ratio {:.2}   decomposition {:.1} s, {:.1} % of the cold run's CPU",
+        c.cpu_seconds / w.cpu_seconds,
+        decomposing,
+        100.0 * decomposing / c.cpu_seconds
+    );
+}
+
 /// Copy `n` of a dev object at 95 % of its size under another name: another mesh to decompose.
 fn rescaled_copy(h5: &Path, dev: &Path, root: &Path, n: usize) {
     const F: f64 = 0.95;
@@ -128,6 +148,7 @@ fn main() {
         eval(&dev, &cache, out, threads, &[]);
         timing_line(label, out);
     }
+    cold_cost(&runs[0].2, &runs[1].2);
     let (cold1, warm1) = (w.join("cold1"), w.join("warm1"));
     eval(&dev, &w.join("cache1"), &cold1, "1", &[]);
     eval(&dev, &w.join("cache1"), &warm1, "1", &[]);
