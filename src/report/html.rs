@@ -114,17 +114,7 @@ fn models_section(html: &mut String, table: &Table) {
     if !table.differences.is_empty() {
         html.push_str("<table class=\"differences\">\n<thead><tr><th>difference</th><th>objects</th><th>success A − B [95 % CI]</th></tr></thead>\n<tbody>\n");
         for d in &table.differences {
-            let f = &d.difference;
-            let _ = writeln!(
-                html,
-                "<tr><td>{} − {}</td><td>{}</td><td>{:+.1} pp [{:+.1}, {:+.1}]</td></tr>",
-                escape(&d.a),
-                escape(&d.b),
-                f.objects,
-                100.0 * f.difference,
-                100.0 * f.low,
-                100.0 * f.high
-            );
+            let _ = writeln!(html, "<tr><td>{} − {}</td><td>{}</td><td>{}</td></tr>", escape(&d.a), escape(&d.b), d.difference.objects, d.cell());
         }
         html.push_str("</tbody>\n</table>\n");
     }

@@ -180,6 +180,14 @@ pub struct ModelDifference {
     pub difference: Difference,
 }
 
+impl ModelDifference {
+    /// `+4.5 pp [-1.0, +9.5]`.
+    pub(crate) fn cell(&self) -> String {
+        let f = &self.difference;
+        format!("{:+.1} pp [{:+.1}, {:+.1}]", 100.0 * f.difference, 100.0 * f.low, 100.0 * f.high)
+    }
+}
+
 /// Everything a report's tables show.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Table {
@@ -267,9 +275,7 @@ impl TableExport for Markdown {
         if !table.differences.is_empty() {
             out.push_str("\n| difference | objects | success A − B [95 % CI] |\n|---|---|---|\n");
             for d in &table.differences {
-                let f = &d.difference;
-                let _ =
-                    writeln!(out, "| {} − {} | {} | {:+.1} pp [{:+.1}, {:+.1}] |", d.a, d.b, f.objects, 100.0 * f.difference, 100.0 * f.low, 100.0 * f.high);
+                let _ = writeln!(out, "| {} − {} | {} | {} |", d.a, d.b, d.difference.objects, d.cell());
             }
         }
         for note in table.notes() {
