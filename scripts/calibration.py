@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Calibration over the dev set and the calibration set as a whole (issue "fidelity that
+generalises"): the calibration objects are split by mesh into a fitting part and a validation part
+(stratified by class, seeded, written to docs/calibration-split.json so that it never moves), and
+one protocol is evaluated on the fitting part, the validation part and the dev set, each a
+resumable `mjgrasp eval` run (a killed run goes on where it stopped). Printed per part: pooled and
+per-class n, balanced accuracy against FleX's labels with a 95 % interval (from the Wilson bounds
+of TPR and TNR, conservative), TPR and TNR with Wilson intervals, and the false positives against
+the false negatives.
+
+  scripts/calibration.py split                      # (re)writes docs/calibration-split.json
+  scripts/calibration.py run --sample 100 --out runs/cal-v4 [--protocol acronym | --protocol-file F]
+  scripts/calibration.py table runs/cal-v4 [runs/cal-v5]   # the tables of finished (or partial) runs
+
+Hours on 2 cores with the default geometry (`prepare` the sets first, into the cache the runs use).
+"""
+import argparse, hashlib, json, math, os, subprocess, sys
+from collections import defaultdict
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SPLIT = os.path.join(ROOT, "docs", "calibration-split.json")
+SHARED = os.path.join(os.path.dirname(ROOT), "shared")
+SETS = {"dev": os.path.join(SHARED, "acronym"), "cal": os.path.join(SHARED, "acronym-cal")}
+PARTS = ("fit", "validation", "dev")
+Z = 1.959963984540054
+
+
+def mesh_of(name):
+    """`Mug_<mesh id>_<scale>.h5` -> (class, mesh id): files of one mesh stay in one part."""
+    cls, mesh, _ = name[: -len(".h5")].split("_", 2)
+    return cls, mesh
+
+
+def split(seed):
+    files = sorted(os.listdir(os.path.join(SETS["cal"], "grasps")))
+    meshes = defaultdict(set)
+    for f in files:
+        cls, mesh = mesh_of(f)
+        meshes[cls].add(mesh)
+    fit = set()
+    for cls, ids in meshes.items():
+        ranked = sorted(ids, key=lambda m: hashlib.sha256(f"{seed}:{m}".encode()).hexdigest())
+        fit.update(ranked[: (len(ranked) + 1) // 2])
+    parts = {"fit": [f for f in files if mesh_of(f)[1] in fit], "validation": [f for f in files if mesh_of(f)[1] not in fit]}
+    doc = {
+        "about": "ACRONYM calibration set (../shared/acronym-cal) split by mesh, per class, half the meshes "
+        "(rounded up) to fitting by SHA-256 of 'seed:mesh id'; scripts/calibration.py split writes it",
+        "seed": seed,
+        **parts,
+    }
+    with open(SPLIT, "w") as f:
+        json.dump(doc, f, indent=1)
+        f.write("\n")
+    for part, names in parts.items():
+        print(f"{part}: {len(names)} files, {len({mesh_of(n)[1] for n in names})} meshes")
+
+
+def objects(part):
+    if part == "dev":
+        root = SETS["dev"]
+        return root, [os.path.join(root, "grasps", f) for f in sorted(os.listdir(os.path.join(root, "grasps")))]
+    with open(SPLIT) as f:
+        names = json.load(f)[part]
+    return SETS["cal"], [os.path.join(SETS["cal"], "grasps", n) for n in names]
+
+
+def run(args):
+    binary = args.binary
+    protocol = ["--protocol-file", args.protocol_file] if args.protocol_file else ["--protocol", args.protocol]
+    for part in args.parts.split(","):
+        root, files = objects(part)
+        out = os.path.join(args.out, part)
+        command = [binary, "eval", "--dataset", root, "--sample", str(args.sample), "--seed", str(args.seed), "--out", out, "--quiet", *protocol, *args.eval_args.split(), *files]
+        print(f"{part}: {len(files)} objects -> {out}", flush=True)
+        status = subprocess.call(command, stdout=subprocess.DEVNULL)
+        if status == 2:
+            sys.exit(f"{part}: mjgrasp eval evaluated nothing (exit 2)")
+    table([args.out])
+
+
+def wilson(k, n):
+    if n == 0:
+        return None
+    p = k / n
+    centre = (p + Z * Z / (2 * n)) / (1 + Z * Z / n)
+    half = Z * math.sqrt(p * (1 - p) / n + Z * Z / (4 * n * n)) / (1 + Z * Z / n)
+    return p, centre - half, centre + half
+
+
+def counts(path):
+    """(class -> [TP, FN, FP, TN]) over the labelled records of a run."""
+    tally = defaultdict(lambda: [0, 0, 0, 0])
+    if not os.path.exists(path):
+        return tally
+    with open(path) as f:
+        for line in f:
+            r = json.loads(line)
+            if r.get("label") is None:
+                continue
+            index = (0 if r["success"] else 1) if r["label"] else (2 if r["success"] else 3)
+            tally[r["class"]][index] += 1
+    return tally
+
+
+def row(name, c):
+    tp, fn, fp, tn = c
+    pos, neg = tp + fn, fp + tn
+    if pos == 0 or neg == 0:
+        return f"| {name} | {pos + neg} | – | – | – | {fp} : {fn} |"
+    tpr, tnr = wilson(tp, pos), wilson(tn, neg)
+    # Balanced accuracy's interval from its two rates' Wilson bounds: conservative, within [0, 1].
+    ba = [(a + b) / 2 for a, b in zip(tpr, tnr)]
+    pct = lambda w: f"{w[0]:.3f} [{w[1]:.3f}, {w[2]:.3f}]"
+    return f"| {name} | {pos + neg} | {pct(ba)} | {pct(tpr)} | {pct(tnr)} | {fp} : {fn} |"
+
+
+def table(runs):
+    for run in runs:
+        for part in PARTS:
+            tally = counts(os.path.join(run, part, "grasps.jsonl"))
+            if not tally:
+                continue
+            pooled = [sum(c[i] for c in tally.values()) for i in range(4)]
+            print(f"\n{run} · {part}\n\n| class | n | balanced accuracy [95 %] | TPR [Wilson 95 %] | TNR [Wilson 95 %] | FP : FN |\n|---|---|---|---|---|---|")
+            for cls in sorted(tally):
+                print(row(cls, tally[cls]))
+            print(row("**pooled**", pooled))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("split")
+    s.add_argument("--seed", type=int, default=0)
+    r = sub.add_parser("run")
+    r.add_argument("--out", required=True)
+    r.add_argument("--sample", type=int, default=100)
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--parts", default=",".join(PARTS), help="which of fit, validation, dev to run, in order")
+    r.add_argument("--protocol", default="acronym")
+    r.add_argument("--protocol-file")
+    r.add_argument("--eval-args", default="", help="more `mjgrasp eval` flags, e.g. '--threads 2 --cache DIR'")
+    r.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "mjgrasp"))
+    t = sub.add_parser("table")
+    t.add_argument("runs", nargs="+")
+    args = ap.parse_args()
+    if args.command == "split":
+        split(args.seed)
+    elif args.command == "run":
+        run(args)
+    else:
+        table(args.runs)
+
+
+if __name__ == "__main__":
+    main()
