@@ -263,7 +263,8 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path, html: &HtmlArg
     out!("{}", write_tables(&table, out)?);
     let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
     let data = PlotData::read(&list, &summaries, rows)?;
-    let plots = write_plots(&data, out)?;
+    let svgs = svg_plots(&data)?;
+    let plots = write_plots(&data, &svgs, out)?;
     outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
     for p in plots {
         outln!("plot: {}", p.display());
@@ -275,7 +276,7 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path, html: &HtmlArg
     if !html.html {
         return Ok(outcome);
     }
-    let page = write_page(&list, &summaries, &table, &svg_plots(&data)?, &out.join(HTML_FILE), html, cache, worker)?;
+    let page = write_page(&list, &summaries, &table, &svgs, &out.join(HTML_FILE), html, cache, worker)?;
     Ok(outcome.and(page))
 }
 

@@ -108,10 +108,9 @@ pub fn svg_plots(data: &PlotData) -> Result<Vec<SvgPlot>> {
     Ok(drawn)
 }
 
-/// Writes every plot with data as .svg and .png into `out` (removing an earlier report's plot
-/// that has no data now); returns the files written.
-pub fn write_plots(data: &PlotData, out: &Path) -> Result<Vec<std::path::PathBuf>> {
-    let svgs = svg_plots(data)?;
+/// Writes every plot drawn (`svgs`, from [`svg_plots`]) as .svg and .png into `out`, removing an
+/// earlier report's plot that has no data now; returns the files written.
+pub fn write_plots(data: &PlotData, svgs: &[SvgPlot], out: &Path) -> Result<Vec<std::path::PathBuf>> {
     let mut written = Vec::new();
     for (name, plot) in PLOTS {
         let svg_path = out.join(format!("{name}.svg"));

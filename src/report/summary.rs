@@ -115,7 +115,7 @@ pub struct RunSummary {
     /// The objects this run was given, in order (evaluated or failed).
     pub inputs: Vec<String>,
     /// Each input's file, absolute, by stem, and the dataset root that resolves an ACRONYM file's
-    /// mesh: what `replay` and `report --html` read the objects from again (absent before 0.3.1).
+    /// mesh: where `report --html` reads the objects again for its replays (absent before 0.3.1).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub sources: BTreeMap<String, PathBuf>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
