@@ -314,10 +314,7 @@ fn replay(args: ReplayArgs, worker: &Isolation) -> Result<Outcome> {
         cache: args.cache,
     };
     let replayed = crate::replay::replay(&request, worker)?;
-    let verdict = match &replayed.record.failed_stage {
-        None => "held".to_string(),
-        Some(stage) => format!("failed at {stage}"),
-    };
+    let verdict = crate::replay::verdict(replayed.record.success, &replayed.record.failed_stage);
     outln!("{}: {} frames over {:.2} s; {verdict}, as recorded", out.display(), replayed.frames, replayed.seconds);
     Ok(Outcome::Complete)
 }

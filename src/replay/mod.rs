@@ -100,7 +100,8 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
     Ok(Replayed { seconds: times.last().copied().unwrap_or(0.0), frames: frames.len(), record, outcome })
 }
 
-fn verdict(success: bool, stage: &Option<String>) -> String {
+/// `held`, or `failed at <stage>`.
+pub fn verdict(success: bool, stage: &Option<String>) -> String {
     if success { "held".into() } else { format!("failed at {}", stage.as_deref().unwrap_or("?")) }
 }
 

@@ -31,12 +31,12 @@ pub struct Chosen {
 
 /// Why a record is worth watching; the kinds are taken in this order.
 fn kind(record: &GraspRecord) -> (u8, String) {
-    let stage = record.failed_stage.as_deref().unwrap_or("?");
+    let verdict = crate::replay::verdict(record.success, &record.failed_stage);
     match (record.success, record.label) {
-        (true, Some(false)) => (0, "held, labelled bad".into()),
-        (false, Some(true)) => (1, format!("failed at {stage}, labelled good")),
-        (false, _) => (2, format!("failed at {stage}")),
-        (true, _) => (3, "held".into()),
+        (true, Some(false)) => (0, format!("{verdict}, labelled bad")),
+        (false, Some(true)) => (1, format!("{verdict}, labelled good")),
+        (false, _) => (2, verdict),
+        (true, _) => (3, verdict),
     }
 }
 
