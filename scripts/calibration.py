@@ -11,6 +11,9 @@ the false negatives.
   scripts/calibration.py split                      # (re)writes docs/calibration-split.json
   scripts/calibration.py run --sample 100 --out runs/cal-v4 [--protocol acronym | --protocol-file F]
   scripts/calibration.py table runs/cal-v4 [runs/cal-v5]   # the tables of finished (or partial) runs
+  scripts/calibration.py flips runs/cal-v5 runs/cal-v5-dt    # verdicts that differ, grasp by grasp, per class
+  scripts/calibration.py geometry runs/cal-v5                # auto's choice per object, and any worse pick
+  scripts/calibration.py diagnose runs/cal-v5 [--classes Bowl,Knife,Scissors]   # where they disagree
 
 Hours on 2 cores with the default geometry (`prepare` the sets first, into the cache the runs use).
 """
@@ -127,6 +130,111 @@ def table(runs):
             print(row("**pooled**", pooled))
 
 
+def verdicts(path):
+    """((object, grasp index) -> (class, success)) of a run's records."""
+    found = {}
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                r = json.loads(line)
+                found[(r["object"], r["grasp_index"])] = (r["class"], r["success"])
+    return found
+
+
+def flips(base, other):
+    """Per part and class: the grasps both runs simulated and the share whose verdict differs."""
+    for part in PARTS:
+        a, b = (verdicts(os.path.join(run, part, "grasps.jsonl")) for run in (base, other))
+        common = a.keys() & b.keys()
+        if not common:
+            continue
+        tally = defaultdict(lambda: [0, 0])
+        for key in common:
+            cls = a[key][0]
+            tally[cls][0] += 1
+            tally[cls][1] += a[key][1] != b[key][1]
+        tally["**pooled**"] = [sum(t[i] for t in tally.values()) for i in range(2)]
+        print(f"\n{base} vs {other} · {part}\n\n| class | n | flipped | share [Wilson 95 %] |\n|---|---|---|---|")
+        for cls, (n, flipped) in sorted(tally.items(), key=lambda kv: (kv[0].startswith("*"), kv[0])):
+            share = wilson(flipped, n)
+            print(f"| {cls} | {n} | {flipped} | {100 * share[0]:.1f} % [{100 * share[1]:.1f}, {100 * share[2]:.1f}] |")
+
+
+def geometry(run):
+    """Per part: each object's candidates' excess p95 and the backend `auto` took; an object whose
+    parts are not the closest candidate's is flagged (and makes the exit status 1)."""
+    worse = 0
+    for part in PARTS:
+        path = os.path.join(run, part, "summary.json")
+        if not os.path.exists(path):
+            continue
+        with open(path) as f:
+            objects = json.load(f)["objects"]
+        taken = defaultdict(int)
+        print(f"\n{run} · {part}\n\n| object | V-HACD excess p95 mm | CoACD excess p95 mm | parts from | parts |\n|---|---|---|---|---|")
+        for o in objects:
+            g = o["geometry"]
+            tried = {c["backend"]: c["excess_p95_mm"] for c in g.get("auto_tried") or []}
+            measured = {b: e for b, e in tried.items() if e is not None}
+            closest = min(measured, key=measured.get) if measured else g["parts_from"]
+            flag = "" if g["parts_from"] == closest else " **not the closest**"
+            worse += bool(flag)
+            taken[g["parts_from"]] += 1
+            cell = lambda b: "failed" if b in tried and tried[b] is None else f"{tried[b]:.2f}" if b in tried else "–"
+            print(f"| {o['object']} | {cell('vhacd')} | {cell('coacd')} | {g['parts_from']}{flag} | {g['hull_count']} |")
+        print(f"\n{part}: " + ", ".join(f"{n} {b}" for b, n in sorted(taken.items())))
+    print(f"\nobjects whose parts are not the closest candidate's: {worse}")
+    return worse
+
+
+GAPS = ((0.003, "< 3 mm"), (0.01, "3–10 mm"), (float("inf"), "≥ 10 mm"))
+
+
+def gap_bucket(r):
+    gap = r["measurements"].get("closed_gap")
+    return "no gap" if gap is None else next(name for bound, name in GAPS if gap < bound)
+
+
+def diagnose(runs, classes):
+    """Per class, over the parts of the runs: the false negatives by the stage where we failed, and
+    both disagreements by the closed fingers' gap (a pinched rim or blade is a few mm) and by the
+    object's longest side. FleX positives our closed fingers never touch (`nothing_grasped`) are
+    the candidates for label noise: FleX held something the mesh's grasp does not reach."""
+    rows = defaultdict(lambda: defaultdict(int))
+    for run in runs:
+        for part in PARTS:
+            path = os.path.join(run, part, "grasps.jsonl")
+            summary = os.path.join(run, part, "summary.json")
+            if not os.path.exists(path):
+                continue
+            with open(summary) as f:
+                size = {o["object"]: max(o["geometry"]["extents_m"]) for o in json.load(f)["objects"]}
+            with open(path) as f:
+                for line in f:
+                    r = json.loads(line)
+                    if r["class"] not in classes or r.get("label") is None or r["label"] == r["success"]:
+                        continue
+                    kind = "FP" if r["success"] else "FN"
+                    c = rows[r["class"]]
+                    c[kind] += 1
+                    if kind == "FN":
+                        c[f"FN {r['failed_stage']}"] += 1
+                    c[f"{kind} {gap_bucket(r)}"] += 1
+                    side = size.get(r["object"], 0.0)
+                    c[f"{kind} {'< 10 cm' if side < 0.1 else '10–20 cm' if side < 0.2 else '≥ 20 cm'}"] += 1
+    sizes = ("< 10 cm", "10–20 cm", "≥ 20 cm")
+    for cls in classes:
+        c = rows[cls]
+        stages = sorted({k[3:] for k in c if k.startswith("FN ")} - {name for _, name in GAPS} - {"no gap", *sizes})
+        print(f"\n{cls}: {c['FP']} false positives, {c['FN']} false negatives\n")
+        print("| | " + " | ".join(stages) + " |\n|---|" + "---|" * len(stages))
+        print("| FN by failed stage | " + " | ".join(str(c[f"FN {st}"]) for st in stages) + " |")
+        columns = [name for _, name in GAPS] + list(sizes)
+        print("\n| | " + " | ".join(f"gap {n}" if "mm" in n else f"object {n}" for n in columns) + " |\n|---|" + "---|" * len(columns))
+        for kind in ("FP", "FN"):
+            print(f"| {kind} | " + " | ".join(str(c[f"{kind} {n}"]) for n in columns) + " |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -143,11 +251,25 @@ def main():
     r.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "mjgrasp"))
     t = sub.add_parser("table")
     t.add_argument("runs", nargs="+")
+    f = sub.add_parser("flips")
+    f.add_argument("base")
+    f.add_argument("other")
+    g = sub.add_parser("geometry")
+    g.add_argument("run")
+    d = sub.add_parser("diagnose")
+    d.add_argument("runs", nargs="+")
+    d.add_argument("--classes", default="Bowl,Knife,Scissors")
     args = ap.parse_args()
     if args.command == "split":
         split(args.seed)
     elif args.command == "run":
         run(args)
+    elif args.command == "flips":
+        flips(args.base, args.other)
+    elif args.command == "diagnose":
+        diagnose(args.runs, args.classes.split(","))
+    elif args.command == "geometry":
+        sys.exit(1 if geometry(args.run) else 0)
     else:
         table(args.runs)
 

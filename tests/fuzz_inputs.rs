@@ -234,7 +234,7 @@ fn accepted_broken_meshes_through_coacd_never_end_the_caller() {
     // A C++ run per mesh: half as many as the Rust geometry gets.
     let (mut decomposed, mut failed) = (0, 0);
     for (tried, mesh) in accepted_mesh_mutants("Cylinder/demo_cylinder.obj", 11, iterations() / 40) {
-        match child::decompose(program, &[], &mesh, &params) {
+        match child::decompose(program, &[], &mesh, &params, 1) {
             Ok(parts) => {
                 assert!(!parts.hulls.hulls.is_empty());
                 decomposed += 1;

@@ -14,7 +14,7 @@ use clap::Parser;
 
 use crate::batch::evaluate;
 use crate::geometry::cache::{HullCache, default_cache_dir};
-use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
+use crate::geometry::decomposition::{CoreLender, Decomposer, DecompositionParams, Isolation};
 use crate::inputs::manifest::GraspSets;
 use crate::outcome::Outcome;
 use crate::protocol::Protocol;
@@ -51,9 +51,15 @@ fn decomposition(args: &DecompositionArgs) -> Result<DecompositionParams> {
     args.params().map_err(anyhow::Error::msg)
 }
 
-/// `worker` starts a decomposition's child process (this binary, or Python's `mjgrasp._worker`).
-fn decomposer(args: &DecompositionArgs, cache: Option<PathBuf>, worker: &Isolation) -> Result<Decomposer> {
-    Ok(Decomposer { params: decomposition(args)?, isolation: worker.clone(), cache: HullCache::new(cache.or_else(default_cache_dir)) })
+/// `worker` starts a decomposition's child process (this binary, or Python's `mjgrasp._worker`),
+/// which may use `cores` threads.
+fn decomposer(args: &DecompositionArgs, cache: Option<PathBuf>, worker: &Isolation, cores: usize) -> Result<Decomposer> {
+    Ok(Decomposer {
+        params: decomposition(args)?,
+        isolation: worker.clone(),
+        cache: HullCache::new(cache.or_else(default_cache_dir)),
+        cores: CoreLender::new(cores),
+    })
 }
 
 fn protocol(name: &str) -> Result<Protocol> {
@@ -139,12 +145,13 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
     use crate::prepare::{PrepareOptions, prepare};
     let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
     let dir = args.cache.or_else(default_cache_dir).context("no cache folder: pass --cache DIR (or set MJGRASP_CACHE)")?;
+    let threads = crate::spec::threads(Some(args.threads))?;
     let options = PrepareOptions {
         dataset_root: root,
         objects: crate::shard::select(args.shard, &objects),
-        threads: crate::spec::threads(Some(args.threads))?,
+        threads,
         density: crate::geometry::mass::ACRONYM_DENSITY,
-        decomposer: decomposer(&args.decomposition, Some(dir.clone()), worker)?,
+        decomposer: decomposer(&args.decomposition, Some(dir.clone()), worker, threads)?,
     };
     outln!(
         "{:<64} {:>8} {:>5} {:>9} {:>27} {:>27} {:>8}",
@@ -187,7 +194,7 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
 }
 
 fn hulls(args: HullsArgs, worker: &Isolation) -> Result<Outcome> {
-    let decomposer = decomposer(&args.decomposition, args.cache, worker)?;
+    let decomposer = decomposer(&args.decomposition, args.cache, worker, crate::spec::threads(None)?)?;
     let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
     let mut failed = 0;
     for file in &objects {
@@ -290,7 +297,7 @@ fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
     let hand = choose_gripper(args.gripper.as_deref(), grasps.as_ref(), true)?.gripper;
     let request = SceneRequest { object: &args.object, dataset: &dataset, grasps: grasps.as_ref(), grasp: args.grasp };
     let protocol = hand.runs(protocol(&args.protocol)?);
-    let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache, worker)?)?;
+    let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache, worker, crate::spec::threads(None)?)?)?;
     outln!("{}", written.display());
     Ok(Outcome::Complete)
 }

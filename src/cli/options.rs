@@ -279,7 +279,7 @@ pub struct DecompositionArgs {
     /// CoACD: surface samples per part when measuring concavity [default: 2000].
     #[arg(long)]
     pub coacd_resolution: Option<u32>,
-    /// CoACD: Monte-Carlo tree search iterations [default: 150].
+    /// CoACD: Monte-Carlo tree search iterations [default: 30].
     #[arg(long)]
     pub coacd_mcts_iterations: Option<u32>,
     /// CoACD: decimate each part to at most N vertices [default: no decimation].

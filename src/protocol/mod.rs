@@ -276,6 +276,7 @@ fn grasp_physics() -> Physics {
         weld_solref: [0.004, 1.0],
         max_finger_force: 200.0,
         object_density: None,
+        solver_iterations: None,
     }
 }
 
@@ -393,6 +394,7 @@ fn se3dif() -> Protocol {
             max_finger_force: 200.0,
             // Isaac Gym's density 1000 (the evaluator sets no mass): 6.7× ACRONYM's mass.
             object_density: Some(1000.0),
+            solver_iterations: None,
         },
         grip_force: 0.6,
         start_penetration_tolerance: None,

@@ -48,6 +48,10 @@ pub struct Physics {
     /// mesh volume, COM kept); `None` keeps the h5's.
     #[serde(default)]
     pub object_density: Option<f64>,
+    /// Iterations of MuJoCo's constraint solver per step; `None` (left out of the JSON): MuJoCo's
+    /// default, 100. A convergence check doubles it (docs/protocol.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver_iterations: Option<u32>,
 }
 
 impl Physics {

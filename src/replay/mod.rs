@@ -14,7 +14,7 @@ use serde_json::json;
 use crate::batch::grasp_seed;
 use crate::batch::resume::RunSettings;
 use crate::geometry::cache::HullCache;
-use crate::geometry::decomposition::{Decomposer, Isolation};
+use crate::geometry::decomposition::{CoreLender, Decomposer, Isolation};
 use crate::geometry::mesh::TriMesh;
 use crate::geometry::pose::Pose;
 use crate::inputs::dataset::object_stem;
@@ -66,6 +66,7 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
         params: settings.decomposition.clone(),
         isolation: worker.clone(),
         cache: HullCache::new(request.cache.clone().or_else(crate::geometry::cache::default_cache_dir)),
+        cores: CoreLender::new(crate::spec::threads(None)?),
     };
     let object = PreparedObject::load(loaded.source, &decomposer)?;
     let world = object.world(&settings.protocol, &gripper)?;

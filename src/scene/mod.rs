@@ -48,7 +48,7 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
         xml,
         r#"<mujoco model="mjgrasp {name}">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{dt}" integrator="implicitfast" cone="{cone}" gravity="0 0 0" impratio="{impratio}"/>
+  <option timestep="{dt}" integrator="implicitfast" cone="{cone}" gravity="0 0 0" impratio="{impratio}"{iterations}/>
   <default>
     <geom {contact}/>
     <joint solreflimit="{sr0} {sr1}" solimplimit="{si0} {si1} {si2}"/>
@@ -62,6 +62,7 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
         dt = p.timestep,
         cone = p.cone.mjcf(),
         impratio = p.impratio,
+        iterations = p.solver_iterations.map_or(String::new(), |n| format!(r#" iterations="{n}""#)),
         sr0 = p.solref[0],
         sr1 = p.solref[1],
         si0 = p.solimp[0],

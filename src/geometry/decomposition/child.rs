@@ -2,8 +2,9 @@
 //! temporary file, runs `PROGRAM decompose-worker --request IN --response OUT` and reads the parts
 //! back. A child that aborts (C++ `abort`, a segfault), is killed, or fails costs this object only:
 //! the error says how it ended, with the end of what it printed. Its memory (V-HACD's voxels,
-//! CoACD's remeshing) is returned when it exits. OpenMP inside it runs on one thread: the
-//! pipeline already decomposes one object per worker.
+//! CoACD's remeshing) is returned when it exits. OpenMP inside it runs on the threads the run
+//! lends it ([`super::CoreLender`]), waiting passively so that threads beyond the free cores do
+//! not spin against the workers that simulate.
 
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::Path;
@@ -22,8 +23,8 @@ struct Request {
     triangles: Vec<[u32; 3]>,
 }
 
-/// Decomposes and measures `mesh` in a child process running `program args…`.
-pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &DecompositionParams) -> Result<Parts> {
+/// Decomposes and measures `mesh` in a child process running `program args…` on `threads` threads.
+pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &DecompositionParams, threads: usize) -> Result<Parts> {
     // Removed when dropped, whatever the worker did.
     let scratch = tempfile::Builder::new().prefix("mjgrasp-decompose-").tempdir().context("cannot create a folder for the decomposition worker")?;
     let (request, response) = (scratch.path().join("request.json"), scratch.path().join("response.json"));
@@ -31,7 +32,9 @@ pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &Decom
     std::fs::write(&request, serde_json::to_vec(&body)?).with_context(|| format!("{}: cannot write", request.display()))?;
     let mut command = Command::new(program);
     command.args(args).arg("decompose-worker").arg("--request").arg(&request).arg("--response").arg(&response);
-    command.env("OMP_NUM_THREADS", "1").stdin(Stdio::null());
+    command.env("OMP_NUM_THREADS", threads.to_string()).env("OMP_WAIT_POLICY", "PASSIVE").stdin(Stdio::null());
+    // A panic's message, not a backtrace, is what the end of its stderr should say.
+    command.env("RUST_BACKTRACE", "0");
     // A worker dies with the thread that started it: a killed run leaves no decomposition
     // burning CPU for minutes (the workers' stdin and stdout are not enough: CoACD never reads).
     // SAFETY: prctl is async-signal-safe and touches only the child being set up.
@@ -111,13 +114,13 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let params = DecompositionParams::default();
         let abort = script(dir.path(), "echo 'coacd: bad plane' >&2; kill -ABRT $$");
-        let e = decompose(&abort, &[], &tetrahedron(), &params).unwrap_err().to_string();
+        let e = decompose(&abort, &[], &tetrahedron(), &params, 1).unwrap_err().to_string();
         assert!(e.contains("died from signal 6 (SIGABRT") && e.contains("coacd: bad plane"), "{e}");
         let fail = script(dir.path(), "exit 3");
-        let e = decompose(&fail, &[], &tetrahedron(), &params).unwrap_err().to_string();
+        let e = decompose(&fail, &[], &tetrahedron(), &params, 1).unwrap_err().to_string();
         assert!(e.contains("failed (exit status 3)"), "{e}");
         let silent = script(dir.path(), "exit 0");
-        let e = decompose(&silent, &[], &tetrahedron(), &params).unwrap_err().to_string();
+        let e = decompose(&silent, &[], &tetrahedron(), &params, 1).unwrap_err().to_string();
         assert!(e.contains("wrote no parts"), "{e}");
     }
 }

@@ -30,7 +30,8 @@ pub enum Preprocess {
     Off,
 }
 
-/// CoACD's settings; the defaults are CoACD's own, and keys left out take them.
+/// CoACD's settings; the defaults are CoACD's own but for the tree search's iterations (30, not
+/// 150: the same excess at a quarter of the time, docs/geometry.md), and keys left out take them.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct CoacdParams {
@@ -62,7 +63,7 @@ impl Default for CoacdParams {
             preprocess_resolution: 50,
             sample_resolution: 2000,
             mcts_nodes: 20,
-            mcts_iterations: 150,
+            mcts_iterations: 30,
             mcts_max_depth: 3,
             merge: true,
             max_hull_vertices: None,

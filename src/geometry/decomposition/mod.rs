@@ -14,8 +14,9 @@ pub mod hull_files;
 pub mod vhacd;
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::cache::HullCache;
@@ -142,7 +143,7 @@ pub enum Isolation {
 
 impl Decomposed {
     fn candidate(&self) -> Candidate {
-        Candidate { backend: self.backend.into(), excess_p95_mm: self.parts.error.excess.p95_mm }
+        Candidate { backend: self.backend.into(), excess_p95_mm: Some(self.parts.error.excess.p95_mm), failed: None }
     }
 }
 
@@ -151,6 +152,45 @@ pub struct Decomposer {
     pub params: DecompositionParams,
     pub isolation: Isolation,
     pub cache: HullCache,
+    /// The run's cores, lent to its decompositions ([`CoreLender`]).
+    pub cores: CoreLender,
+}
+
+/// Threads for a child's backend (CoACD's OpenMP): the run's cores that no other decomposition
+/// of the run holds when it starts, at least one. A run's last objects often decompose alone
+/// while the other workers have nothing left to simulate; CoACD's parts do not depend on its
+/// thread count (docs/geometry.md).
+#[derive(Debug)]
+pub struct CoreLender {
+    cores: usize,
+    held: AtomicUsize,
+}
+
+impl CoreLender {
+    pub fn new(cores: usize) -> Self {
+        CoreLender { cores: cores.max(1), held: AtomicUsize::new(0) }
+    }
+
+    /// The threads a decomposition starting now may use, until the loan is dropped.
+    fn lend(&self) -> CoreLoan<'_> {
+        let mut threads = 1;
+        let _ = self.held.fetch_update(Ordering::SeqCst, Ordering::SeqCst, |held| {
+            threads = self.cores.saturating_sub(held).max(1);
+            Some(held + threads)
+        });
+        CoreLoan { lender: self, threads }
+    }
+}
+
+struct CoreLoan<'a> {
+    lender: &'a CoreLender,
+    threads: usize,
+}
+
+impl Drop for CoreLoan<'_> {
+    fn drop(&mut self) {
+        self.lender.held.fetch_sub(self.threads, Ordering::SeqCst);
+    }
 }
 
 /// An object's parts, whether they came from the cache, and the backend that made them.
@@ -162,11 +202,13 @@ pub struct Decomposed {
     pub tried: Vec<Candidate>,
 }
 
-/// A backend `auto` measured.
+/// A backend `auto` tried: its parts' excess p95, or why it failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
     pub backend: String,
-    pub excess_p95_mm: f64,
+    pub excess_p95_mm: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
 }
 
 impl Decomposer {
@@ -178,12 +220,21 @@ impl Decomposer {
                 Ok(Decomposed { parts: Parts { error: surface_error(mesh, &hulls.hulls), hulls }, cached: false, backend: "given", tried: Vec::new() })
             }
             DecompositionParams::Auto(auto) => {
-                let vhacd = self.computed(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone()))?;
+                let coacd_params = DecompositionParams::Coacd(auto.coacd.clone());
+                let vhacd = match self.computed(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone())) {
+                    Ok(vhacd) => vhacd,
+                    // One backend failing on a mesh (parry's hull on some scales) leaves the other.
+                    Err(e) => {
+                        let coacd = self.computed(mesh, name, &coacd_params).with_context(|| format!("V-HACD failed ({e:#}), and CoACD"))?;
+                        let failed = Candidate { backend: "vhacd".into(), excess_p95_mm: None, failed: Some(format!("{e:#}")) };
+                        return Ok(Decomposed { tried: vec![failed, coacd.candidate()], ..coacd });
+                    }
+                };
                 let mut tried = vec![vhacd.candidate()];
                 if vhacd.parts.error.excess.p95_mm <= auto.target_excess_p95_mm {
                     return Ok(Decomposed { tried, ..vhacd });
                 }
-                let coacd = self.computed(mesh, name, &DecompositionParams::Coacd(auto.coacd.clone()))?;
+                let coacd = self.computed(mesh, name, &coacd_params)?;
                 tried.push(coacd.candidate());
                 let cached = vhacd.cached && coacd.cached;
                 let better = if coacd.parts.error.excess.p95_mm < vhacd.parts.error.excess.p95_mm { coacd } else { vhacd };
@@ -207,7 +258,10 @@ impl Decomposer {
         }
         let parts = match &self.isolation {
             Isolation::InProcess => decompose_and_measure(mesh, params)?,
-            Isolation::ChildProcess { program, args } => child::decompose(program, args, mesh, params)?,
+            Isolation::ChildProcess { program, args } => {
+                let loan = self.cores.lend();
+                child::decompose(program, args, mesh, params, loan.threads)?
+            }
         };
         let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), parts: parts.clone() };
         self.cache.write(&key, &serde_json::to_vec(&entry)?);
@@ -282,6 +336,48 @@ mod tests {
     use super::*;
     use crate::geometry::surface_error::Distances;
 
+    #[test]
+    fn auto_takes_coacd_where_v_hacd_fails() {
+        use std::os::unix::fs::PermissionsExt;
+        let mesh = crate::demo::shapes::box_mesh(0.1, 0.1, 0.1);
+        let auto = AutoParams::default();
+        let dir = tempfile::tempdir().unwrap();
+        let cache = HullCache::new(Some(dir.path().join("cache")));
+        store(&cache, &mesh, DecompositionParams::Coacd(auto.coacd.clone()), 2.0);
+        // Every computation fails: V-HACD's (not cached) reaches the worker, CoACD's is cached.
+        let program = dir.path().join("worker.sh");
+        std::fs::write(&program, "#!/bin/sh\necho 'hull: unfinished work' >&2; exit 101\n").unwrap();
+        std::fs::set_permissions(&program, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let isolation = Isolation::ChildProcess { program, args: Vec::new() };
+        let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation, cache, cores: CoreLender::new(1) };
+        let got = decomposer.parts(&mesh, "box").unwrap();
+        assert_eq!((got.backend, got.tried.len()), ("coacd", 2));
+        assert_eq!((got.tried[0].excess_p95_mm, got.tried[1].excess_p95_mm), (None, Some(2.0)));
+        assert!(got.tried[0].failed.as_deref().is_some_and(|why| why.contains("unfinished work")), "{:?}", got.tried[0]);
+        let lonely = Decomposer {
+            params: DecompositionParams::Auto(auto),
+            isolation: decomposer.isolation.clone(),
+            cache: HullCache::new(None),
+            cores: CoreLender::new(1),
+        };
+        let e = format!("{:#}", lonely.parts(&mesh, "box").err().unwrap());
+        assert!(e.starts_with("V-HACD failed (") && e.contains("), and CoACD: "), "{e}");
+    }
+
+    #[test]
+    fn a_decomposition_gets_the_cores_no_other_one_holds() {
+        let lender = CoreLender::new(3);
+        let first = lender.lend();
+        let second = lender.lend();
+        let third = lender.lend();
+        let fourth = lender.lend();
+        assert_eq!([first.threads, second.threads, third.threads, fourth.threads], [3, 1, 1, 1]);
+        drop((first, second));
+        assert_eq!(lender.lend().threads, 1, "two of the three cores are still lent");
+        drop((third, fourth));
+        assert_eq!(lender.lend().threads, 3, "returned loans free their cores");
+    }
+
     /// Stores parts for `params` whose excess p95 is `p95` mm, so the decomposer reads them.
     fn store(cache: &HullCache, mesh: &TriMesh, params: DecompositionParams, p95: f64) {
         let distances = |p95_mm| Distances { p50_mm: 0.0, p95_mm, max_mm: p95_mm, beyond_1mm: 0.0 };
@@ -300,10 +396,10 @@ mod tests {
             let cache = HullCache::new(Some(dir.path().to_path_buf()));
             store(&cache, &mesh, DecompositionParams::Vhacd(auto.vhacd.clone()), vhacd);
             store(&cache, &mesh, DecompositionParams::Coacd(auto.coacd.clone()), coacd);
-            let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation: Isolation::InProcess, cache };
+            let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation: Isolation::InProcess, cache, cores: CoreLender::new(1) };
             let got = decomposer.parts(&mesh, "box").unwrap();
             assert_eq!((got.backend, got.tried.len(), got.cached), (chosen, tried, true), "V-HACD {vhacd} mm, CoACD {coacd} mm");
-            assert_eq!(got.tried[0], Candidate { backend: "vhacd".into(), excess_p95_mm: vhacd });
+            assert_eq!(got.tried[0], Candidate { backend: "vhacd".into(), excess_p95_mm: Some(vhacd), failed: None });
         }
     }
 }
