@@ -207,8 +207,10 @@ def diagnose(runs, classes):
             summary = os.path.join(run, part, "summary.json")
             if not os.path.exists(path):
                 continue
-            with open(summary) as f:
-                size = {o["object"]: max(o["geometry"]["extents_m"]) for o in json.load(f)["objects"]}
+            size = {}
+            if os.path.exists(summary):  # a run still going has records but no summary yet
+                with open(summary) as f:
+                    size = {o["object"]: max(o["geometry"]["extents_m"]) for o in json.load(f)["objects"]}
             with open(path) as f:
                 for line in f:
                     r = json.loads(line)
@@ -220,8 +222,9 @@ def diagnose(runs, classes):
                     if kind == "FN":
                         c[f"FN {r['failed_stage']}"] += 1
                     c[f"{kind} {gap_bucket(r)}"] += 1
-                    side = size.get(r["object"], 0.0)
-                    c[f"{kind} {'< 10 cm' if side < 0.1 else '10–20 cm' if side < 0.2 else '≥ 20 cm'}"] += 1
+                    side = size.get(r["object"])
+                    if side is not None:
+                        c[f"{kind} {'< 10 cm' if side < 0.1 else '10–20 cm' if side < 0.2 else '≥ 20 cm'}"] += 1
     sizes = ("< 10 cm", "10–20 cm", "≥ 20 cm")
     for cls in classes:
         c = rows[cls]
