@@ -90,11 +90,12 @@ fn tail(bytes: &[u8], lines: usize) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use std::path::PathBuf;
 
-    fn script(dir: &Path, body: &str) -> PathBuf {
+    /// A stand-in worker: a shell script running `body`.
+    pub(in crate::geometry::decomposition) fn script(dir: &Path, body: &str) -> PathBuf {
         use std::os::unix::fs::PermissionsExt;
         let path = dir.join("worker.sh");
         std::fs::write(&path, format!("#!/bin/sh\n{body}\n")).unwrap();

@@ -338,16 +338,13 @@ mod tests {
 
     #[test]
     fn auto_takes_coacd_where_v_hacd_fails() {
-        use std::os::unix::fs::PermissionsExt;
         let mesh = crate::demo::shapes::box_mesh(0.1, 0.1, 0.1);
         let auto = AutoParams::default();
         let dir = tempfile::tempdir().unwrap();
         let cache = HullCache::new(Some(dir.path().join("cache")));
         store(&cache, &mesh, DecompositionParams::Coacd(auto.coacd.clone()), 2.0);
         // Every computation fails: V-HACD's (not cached) reaches the worker, CoACD's is cached.
-        let program = dir.path().join("worker.sh");
-        std::fs::write(&program, "#!/bin/sh\necho 'hull: unfinished work' >&2; exit 101\n").unwrap();
-        std::fs::set_permissions(&program, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let program = child::tests::script(dir.path(), "echo 'hull: unfinished work' >&2; exit 101");
         let isolation = Isolation::ChildProcess { program, args: Vec::new() };
         let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation, cache, cores: CoreLender::new(1) };
         let got = decomposer.parts(&mesh, "box").unwrap();
