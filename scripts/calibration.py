@@ -90,18 +90,32 @@ def wilson(k, n):
     return p, centre - half, centre + half
 
 
-def counts(path):
-    """(class -> [TP, FN, FP, TN]) over the labelled records of a run."""
-    tally = defaultdict(lambda: [0, 0, 0, 0])
+def records(run, part):
+    """The grasp records of one part of a run (none if it has not started)."""
+    path = os.path.join(run, part, "grasps.jsonl")
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                yield json.loads(line)
+
+
+def summary_objects(run, part):
+    """The per-object summaries of one part of a run (none while it is still going)."""
+    path = os.path.join(run, part, "summary.json")
     if not os.path.exists(path):
-        return tally
+        return []
     with open(path) as f:
-        for line in f:
-            r = json.loads(line)
-            if r.get("label") is None:
-                continue
-            index = (0 if r["success"] else 1) if r["label"] else (2 if r["success"] else 3)
-            tally[r["class"]][index] += 1
+        return json.load(f)["objects"]
+
+
+def counts(run, part):
+    """(class -> [TP, FN, FP, TN]) over the labelled records of a run's part."""
+    tally = defaultdict(lambda: [0, 0, 0, 0])
+    for r in records(run, part):
+        if r.get("label") is None:
+            continue
+        index = (0 if r["success"] else 1) if r["label"] else (2 if r["success"] else 3)
+        tally[r["class"]][index] += 1
     return tally
 
 
@@ -120,7 +134,7 @@ def row(name, c):
 def table(runs):
     for run in runs:
         for part in PARTS:
-            tally = counts(os.path.join(run, part, "grasps.jsonl"))
+            tally = counts(run, part)
             if not tally:
                 continue
             pooled = [sum(c[i] for c in tally.values()) for i in range(4)]
@@ -130,21 +144,15 @@ def table(runs):
             print(row("**pooled**", pooled))
 
 
-def verdicts(path):
-    """((object, grasp index) -> (class, success)) of a run's records."""
-    found = {}
-    if os.path.exists(path):
-        with open(path) as f:
-            for line in f:
-                r = json.loads(line)
-                found[(r["object"], r["grasp_index"])] = (r["class"], r["success"])
-    return found
+def verdicts(run, part):
+    """((object, grasp index) -> (class, success)) of a run's part's records."""
+    return {(r["object"], r["grasp_index"]): (r["class"], r["success"]) for r in records(run, part)}
 
 
 def flips(base, other):
     """Per part and class: the grasps both runs simulated and the share whose verdict differs."""
     for part in PARTS:
-        a, b = (verdicts(os.path.join(run, part, "grasps.jsonl")) for run in (base, other))
+        a, b = (verdicts(run, part) for run in (base, other))
         common = a.keys() & b.keys()
         if not common:
             continue
@@ -165,11 +173,9 @@ def geometry(run):
     parts are not the closest candidate's is flagged (and makes the exit status 1)."""
     worse = 0
     for part in PARTS:
-        path = os.path.join(run, part, "summary.json")
-        if not os.path.exists(path):
+        objects = summary_objects(run, part)
+        if not objects:
             continue
-        with open(path) as f:
-            objects = json.load(f)["objects"]
         taken = defaultdict(int)
         print(f"\n{run} · {part}\n\n| object | V-HACD excess p95 mm | CoACD excess p95 mm | parts from | parts |\n|---|---|---|---|---|")
         for o in objects:
@@ -203,28 +209,19 @@ def diagnose(runs, classes):
     rows = defaultdict(lambda: defaultdict(int))
     for run in runs:
         for part in PARTS:
-            path = os.path.join(run, part, "grasps.jsonl")
-            summary = os.path.join(run, part, "summary.json")
-            if not os.path.exists(path):
-                continue
-            size = {}
-            if os.path.exists(summary):  # a run still going has records but no summary yet
-                with open(summary) as f:
-                    size = {o["object"]: max(o["geometry"]["extents_m"]) for o in json.load(f)["objects"]}
-            with open(path) as f:
-                for line in f:
-                    r = json.loads(line)
-                    if r["class"] not in classes or r.get("label") is None or r["label"] == r["success"]:
-                        continue
-                    kind = "FP" if r["success"] else "FN"
-                    c = rows[r["class"]]
-                    c[kind] += 1
-                    if kind == "FN":
-                        c[f"FN {r['failed_stage']}"] += 1
-                    c[f"{kind} {gap_bucket(r)}"] += 1
-                    side = size.get(r["object"])
-                    if side is not None:
-                        c[f"{kind} {'< 10 cm' if side < 0.1 else '10–20 cm' if side < 0.2 else '≥ 20 cm'}"] += 1
+            size = {o["object"]: max(o["geometry"]["extents_m"]) for o in summary_objects(run, part)}
+            for r in records(run, part):
+                if r["class"] not in classes or r.get("label") is None or r["label"] == r["success"]:
+                    continue
+                kind = "FP" if r["success"] else "FN"
+                c = rows[r["class"]]
+                c[kind] += 1
+                if kind == "FN":
+                    c[f"FN {r['failed_stage']}"] += 1
+                c[f"{kind} {gap_bucket(r)}"] += 1
+                side = size.get(r["object"])
+                if side is not None:
+                    c[f"{kind} {'< 10 cm' if side < 0.1 else '10–20 cm' if side < 0.2 else '≥ 20 cm'}"] += 1
     sizes = ("< 10 cm", "10–20 cm", "≥ 20 cm")
     for cls in classes:
         c = rows[cls]
