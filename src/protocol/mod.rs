@@ -277,6 +277,7 @@ fn grasp_physics() -> Physics {
         max_finger_force: 200.0,
         object_density: None,
         solver_iterations: None,
+        max_hull_vertices: None,
     }
 }
 
@@ -285,7 +286,7 @@ fn grasp_physics() -> Physics {
 fn acronym() -> Protocol {
     Protocol {
         name: "acronym".into(),
-        version: 4,
+        version: 5,
         description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
@@ -293,8 +294,16 @@ fn acronym() -> Protocol {
         // Calibrated with a force motor and viscous fingers closing at F/damping = 0.1 m/s, and
         // contacts that stiffen as they press in (impedance 0.85 at first touch, 0.99 from 1 mm),
         // as a rubber pad does (Hertz: stiffness ∝ √depth). Shakes at 3 Hz agree as well as at
-        // 2 Hz in two thirds of the steps.
-        physics: Physics { finger_damping: 200.0, finger_drive: FingerDrive::Motor, solimp: [0.85, 0.99, 0.001], ..grasp_physics() },
+        // 2 Hz in two thirds of the steps. v5 caps the object's parts at 32 vertices: fitted on
+        // half of the calibration set's fitting part, 0.840 → 0.849 (16: lower, 64: 0.843), the
+        // knives' blades gaining most (docs/protocol.md).
+        physics: Physics {
+            finger_damping: 200.0,
+            finger_drive: FingerDrive::Motor,
+            solimp: [0.85, 0.99, 0.001],
+            max_hull_vertices: Some(32),
+            ..grasp_physics()
+        },
         grip_force: 20.0,
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
@@ -395,6 +404,7 @@ fn se3dif() -> Protocol {
             // Isaac Gym's density 1000 (the evaluator sets no mass): 6.7× ACRONYM's mass.
             object_density: Some(1000.0),
             solver_iterations: None,
+            max_hull_vertices: None,
         },
         grip_force: 0.6,
         start_penetration_tolerance: None,

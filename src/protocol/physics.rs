@@ -52,6 +52,10 @@ pub struct Physics {
     /// default, 100. A convergence check doubles it (docs/protocol.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub solver_iterations: Option<u32>,
+    /// At most this many vertices on each convex part of the object (MuJoCo's `maxhullvert`):
+    /// fewer vertices, a cheaper narrowphase; `None` (left out of the JSON): the parts as they are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_hull_vertices: Option<u32>,
 }
 
 impl Physics {

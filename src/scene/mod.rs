@@ -69,9 +69,10 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
         si1 = p.solimp[1],
         si2 = p.solimp[2],
     );
+    let max_hull_vertices = p.max_hull_vertices.map_or(String::new(), |n| format!(r#" maxhullvert="{n}""#));
     for (i, hull) in object.hulls.hulls.iter().enumerate() {
         let vertices: Vec<String> = hull.iter().map(|v| format!("{} {} {}", v[0], v[1], v[2])).collect();
-        let _ = writeln!(xml, r#"    <mesh name="hull{i}" inertia="shell" vertex="{}"/>"#, vertices.join("  "));
+        let _ = writeln!(xml, r#"    <mesh name="hull{i}" inertia="shell"{max_hull_vertices} vertex="{}"/>"#, vertices.join("  "));
     }
     if let Some(file) = object.visual_mesh_file {
         let _ = writeln!(xml, r#"    <mesh name="visual" file="{file}" inertia="shell"/>"#);
@@ -144,4 +145,42 @@ fn write_object_body(xml: &mut String, object: &ObjectModel, density: Option<f64
         let _ = writeln!(xml, r#"      <geom name="visual" type="mesh" mesh="visual" contype="0" conaffinity="0" group="2" rgba="0.9 0.9 0.9 0.4"/>"#);
     }
     let _ = writeln!(xml, "    </body>");
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Matrix3;
+
+    use mujoco_rs::prelude::MjtObjBase;
+
+    use super::*;
+    use crate::sim::world::World;
+
+    /// Vertices of each object hull in the compiled model's convex-hull graphs.
+    fn compiled_hull_vertices(max_hull_vertices: Option<u32>) -> Vec<i32> {
+        // 200 points on a 3 cm sphere (a Fibonacci lattice): every one of them is a hull vertex.
+        let sphere: Vec<[f64; 3]> = (0..200)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / 200.0;
+                let (r, phi) = ((1.0 - z * z).sqrt(), i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt()));
+                [0.03 * r * phi.cos(), 0.03 * r * phi.sin(), 0.03 * z]
+            })
+            .collect();
+        let hulls = Decomposition { hulls: vec![sphere.clone(), sphere.iter().map(|p| [p[0], p[1], p[2] + 0.05]).collect()] };
+        let mass = MassProperties { mass: 0.1, com: [0.0; 3], inertia: Matrix3::identity() * 4e-5 };
+        let object = ObjectModel { name: "ball", hulls: &hulls, mass: &mass, volume: 1e-4, friction: 1.0, visual_mesh_file: None };
+        let mut protocol = Protocol::preset("acronym").unwrap();
+        protocol.physics.max_hull_vertices = max_hull_vertices;
+        let world = World::from_xml(&scene_xml(&object, &protocol, &Gripper::default(), &Pose::identity())).unwrap();
+        let model = &world.model;
+        let mesh = |k: usize| model.name_to_id(MjtObjBase::mjOBJ_MESH, &format!("hull{k}")).expect("hull mesh");
+        // A hull graph starts with its vertex count.
+        (0..hulls.hulls.len()).map(|k| model.mesh_graph()[model.mesh_graphadr()[mesh(k)] as usize]).collect()
+    }
+
+    #[test]
+    fn max_hull_vertices_caps_every_part_of_the_object() {
+        assert!(compiled_hull_vertices(None).iter().all(|&n| n == 200), "{:?}", compiled_hull_vertices(None));
+        assert!(compiled_hull_vertices(Some(16)).iter().all(|&n| n <= 16), "{:?}", compiled_hull_vertices(Some(16)));
+    }
 }
