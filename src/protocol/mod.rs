@@ -294,9 +294,9 @@ fn acronym() -> Protocol {
         // Calibrated with a force motor and viscous fingers closing at F/damping = 0.1 m/s, and
         // contacts that stiffen as they press in (impedance 0.85 at first touch, 0.99 from 1 mm),
         // as a rubber pad does (Hertz: stiffness ∝ √depth). Shakes at 3 Hz agree as well as at
-        // 2 Hz in two thirds of the steps. v5 caps the object's parts at 32 vertices: fitted on
-        // half of the calibration set's fitting part, 0.840 → 0.849 (16: lower, 64: 0.843), the
-        // knives' blades gaining most (docs/protocol.md).
+        // 2 Hz in two thirds of the steps. v5 caps the object's parts at 32 vertices: the same
+        // agreement on 150 objects (validation 0.812, v4 0.814) at 0.85× the CPU per grasp
+        // (docs/protocol.md).
         physics: Physics {
             finger_damping: 200.0,
             finger_drive: FingerDrive::Motor,

@@ -180,7 +180,8 @@ mod tests {
 
     #[test]
     fn max_hull_vertices_caps_every_part_of_the_object() {
-        assert!(compiled_hull_vertices(None).iter().all(|&n| n == 200), "{:?}", compiled_hull_vertices(None));
-        assert!(compiled_hull_vertices(Some(16)).iter().all(|&n| n <= 16), "{:?}", compiled_hull_vertices(Some(16)));
+        let (uncapped, capped) = (compiled_hull_vertices(None), compiled_hull_vertices(Some(16)));
+        assert!(uncapped.iter().all(|&n| n == 200), "{uncapped:?}");
+        assert!(capped.iter().all(|&n| n <= 16), "{capped:?}");
     }
 }
