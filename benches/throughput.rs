@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use mjgrasp::geometry::cache::{HullCache, default_cache_dir};
-use mjgrasp::geometry::decomposition::{CoreLender, Decomposer, DecompositionParams, Isolation};
+use mjgrasp::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
 use mjgrasp::inputs::acronym::read_acronym;
 use mjgrasp::object::PreparedObject;
 use mjgrasp::protocol::{PRESETS, Protocol};
@@ -52,12 +52,7 @@ fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u6
 fn main() {
     let (h5, root) = mug();
     let source = read_acronym(&h5, &root).expect("mug h5");
-    let decomposer = Decomposer {
-        params: DecompositionParams::default(),
-        isolation: Isolation::InProcess,
-        cache: HullCache::new(default_cache_dir()),
-        cores: CoreLender::new(1),
-    };
+    let decomposer = Decomposer::new(DecompositionParams::default(), Isolation::InProcess, HullCache::new(default_cache_dir()), 1);
     let object = PreparedObject::load(source, &decomposer).expect("mug");
     println!("object {} ({} hulls), {} grasps per measurement", object.source.name, object.hulls.hulls.len(), GRASPS);
     println!("{:<9} {:>12} {:>12} {:>8} {:>11} {:>11}", "protocol", "grasps/s 1t", "grasps/s 2t", "speed-up", "steps/grasp", "µs/mj_step");

@@ -235,9 +235,13 @@ fn accepted_broken_meshes_through_coacd_never_end_the_caller() {
     let (mut decomposed, mut failed) = (0, 0);
     for (tried, mesh) in accepted_mesh_mutants("Cylinder/demo_cylinder.obj", 11, iterations() / 40) {
         match child::decompose(program, &[], &mesh, &params, 1) {
-            Ok(parts) => {
+            Ok(Ok(parts)) => {
                 assert!(!parts.hulls.hulls.is_empty());
                 decomposed += 1;
+            }
+            Ok(Err(why)) => {
+                eprintln!("mutant {tried}: CoACD failed: {why}");
+                failed += 1;
             }
             Err(e) => {
                 eprintln!("mutant {tried}: {e:#}");

@@ -15,7 +15,7 @@ use rand::SeedableRng;
 use rand::seq::index::sample;
 
 use crate::geometry::cache::HullCache;
-use crate::geometry::decomposition::{CoreLender, Decomposer, DecompositionParams, Isolation};
+use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
 use crate::inputs::dataset::object_stem;
 use crate::inputs::manifest::GraspSets;
 use crate::metrics::emd::EmdParams;
@@ -115,12 +115,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     let records = RecordWriter::resume(&results_path, finished.complete_bytes)?;
     let timings = TimingsWriter::open(&options.out_dir.join(TIMINGS_FILE))?;
     let objects = crate::shard::select(options.shard, &options.objects);
-    let decomposer = Decomposer {
-        params: options.decomposition.clone(),
-        isolation: options.isolation.clone(),
-        cache: HullCache::new(options.cache_dir.clone()),
-        cores: CoreLender::new(options.threads),
-    };
+    let decomposer = Decomposer::new(options.decomposition.clone(), options.isolation.clone(), HullCache::new(options.cache_dir.clone()), options.threads);
     let mut writer = RunWriter::new(options, &objects, std::mem::take(&mut finished.counts), records, timings);
     let job = TrialJob { options, objects: &objects, finished: &finished, decomposer: &decomposer };
     crate::pipeline::run(&job, objects.len(), options.threads, &mut writer)?;

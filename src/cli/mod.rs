@@ -14,7 +14,7 @@ use clap::Parser;
 
 use crate::batch::evaluate;
 use crate::geometry::cache::{HullCache, default_cache_dir};
-use crate::geometry::decomposition::{CoreLender, Decomposer, DecompositionParams, Isolation};
+use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
 use crate::inputs::manifest::GraspSets;
 use crate::outcome::Outcome;
 use crate::protocol::Protocol;
@@ -54,12 +54,7 @@ fn decomposition(args: &DecompositionArgs) -> Result<DecompositionParams> {
 /// `worker` starts a decomposition's child process (this binary, or Python's `mjgrasp._worker`),
 /// which may use `cores` threads.
 fn decomposer(args: &DecompositionArgs, cache: Option<PathBuf>, worker: &Isolation, cores: usize) -> Result<Decomposer> {
-    Ok(Decomposer {
-        params: decomposition(args)?,
-        isolation: worker.clone(),
-        cache: HullCache::new(cache.or_else(default_cache_dir)),
-        cores: CoreLender::new(cores),
-    })
+    Ok(Decomposer::new(decomposition(args)?, worker.clone(), HullCache::new(cache.or_else(default_cache_dir)), cores))
 }
 
 fn protocol(name: &str) -> Result<Protocol> {

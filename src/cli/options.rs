@@ -282,6 +282,12 @@ pub struct DecompositionArgs {
     /// CoACD: Monte-Carlo tree search iterations [default: 30].
     #[arg(long)]
     pub coacd_mcts_iterations: Option<u32>,
+    /// CoACD: child nodes (candidate cuts) per node of its tree search [default: 20].
+    #[arg(long)]
+    pub coacd_mcts_nodes: Option<u32>,
+    /// CoACD: depth of its tree search, in cuts [default: 3].
+    #[arg(long)]
+    pub coacd_mcts_depth: Option<u32>,
     /// CoACD: decimate each part to at most N vertices [default: no decimation].
     #[arg(long, value_name = "N")]
     pub coacd_max_hull_vertices: Option<u32>,
@@ -295,6 +301,8 @@ impl DecompositionArgs {
             || self.coacd_preprocess_resolution.is_some()
             || self.coacd_resolution.is_some()
             || self.coacd_mcts_iterations.is_some()
+            || self.coacd_mcts_nodes.is_some()
+            || self.coacd_mcts_depth.is_some()
             || self.coacd_max_hull_vertices.is_some();
         let vhacd_given = self.vhacd_resolution.is_some() || self.vhacd_concavity.is_some();
         if let Some(dir) = &self.hulls {
@@ -337,6 +345,8 @@ impl DecompositionArgs {
             preprocess_resolution: self.coacd_preprocess_resolution.unwrap_or(d.preprocess_resolution),
             sample_resolution: self.coacd_resolution.unwrap_or(d.sample_resolution),
             mcts_iterations: self.coacd_mcts_iterations.unwrap_or(d.mcts_iterations),
+            mcts_nodes: self.coacd_mcts_nodes.unwrap_or(d.mcts_nodes),
+            mcts_max_depth: self.coacd_mcts_depth.unwrap_or(d.mcts_max_depth),
             max_hull_vertices: self.coacd_max_hull_vertices.or(d.max_hull_vertices),
             ..d
         }
@@ -470,6 +480,8 @@ impl CliNames {
             "preprocess_resolution" => "--coacd-preprocess-resolution",
             "sample_resolution" => "--coacd-resolution",
             "mcts_iterations" => "--coacd-mcts-iterations",
+            "mcts_nodes" => "--coacd-mcts-nodes",
+            "mcts_max_depth" => "--coacd-mcts-depth",
             "max_hull_vertices" => "--coacd-max-hull-vertices",
             _ => return None,
         })
@@ -500,4 +512,31 @@ pub fn parse_shard(text: &str) -> Result<Shard, String> {
 
 pub fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Parser)]
+    struct Decomposition {
+        #[command(flatten)]
+        args: DecompositionArgs,
+    }
+
+    fn params(flags: &[&str]) -> Result<DecompositionParams, String> {
+        Decomposition::try_parse_from(std::iter::once("mjgrasp").chain(flags.iter().copied())).unwrap().args.params()
+    }
+
+    #[test]
+    fn every_coacd_flag_reaches_its_setting_and_is_refused_without_coacd() {
+        let flags = ["--coacd-mcts-iterations", "9", "--coacd-mcts-nodes", "7", "--coacd-mcts-depth", "2", "--coacd-resolution", "500"];
+        let Ok(DecompositionParams::Auto(auto)) = params(&flags) else { panic!("auto expected") };
+        let expected = CoacdParams { mcts_iterations: 9, mcts_nodes: 7, mcts_max_depth: 2, sample_resolution: 500, ..CoacdParams::default() };
+        assert_eq!(auto.coacd, expected);
+        for pair in flags.chunks(2) {
+            let refused = params(&[&["--decomposition", "vhacd"], pair].concat());
+            assert_eq!(refused, Err("--coacd-* options need --decomposition coacd or auto".into()), "{pair:?}");
+        }
+    }
 }

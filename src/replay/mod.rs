@@ -14,7 +14,7 @@ use serde_json::json;
 use crate::batch::grasp_seed;
 use crate::batch::resume::RunSettings;
 use crate::geometry::cache::HullCache;
-use crate::geometry::decomposition::{CoreLender, Decomposer, Isolation};
+use crate::geometry::decomposition::{Decomposer, Isolation};
 use crate::geometry::mesh::TriMesh;
 use crate::geometry::pose::Pose;
 use crate::inputs::dataset::object_stem;
@@ -62,12 +62,8 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
     let dataset = crate::spec::resolve_objects(request.dataset.map(Path::to_path_buf), vec![request.object.to_path_buf()])?.0;
     let loaded = read_object(request.object, &dataset, settings.density, sets.as_ref(), gripper.fingertip_depth())?;
     let pose = *loaded.source.grasps.get(request.grasp).with_context(|| format!("{}: no grasp {}", request.object.display(), request.grasp))?;
-    let decomposer = Decomposer {
-        params: settings.decomposition.clone(),
-        isolation: worker.clone(),
-        cache: HullCache::new(request.cache.clone().or_else(crate::geometry::cache::default_cache_dir)),
-        cores: CoreLender::new(crate::spec::threads(None)?),
-    };
+    let cache = HullCache::new(request.cache.clone().or_else(crate::geometry::cache::default_cache_dir));
+    let decomposer = Decomposer::new(settings.decomposition.clone(), worker.clone(), cache, crate::spec::threads(None)?);
     let object = PreparedObject::load(loaded.source, &decomposer)?;
     let world = object.world(&settings.protocol, &gripper)?;
     let mut data = world.new_data();

@@ -1,19 +1,22 @@
 //! Decomposition in a child process. The parent writes the request (mesh and settings) to a
 //! temporary file, runs `PROGRAM decompose-worker --request IN --response OUT` and reads the parts
 //! back. A child that aborts (C++ `abort`, a segfault), is killed, or fails costs this object only:
-//! the error says how it ended, with the end of what it printed. Its memory (V-HACD's voxels,
+//! the error says how it ended, with the end of what it printed. A backend that returns an error
+//! or panics is answered as a failure ([`Made`]'s `Err`): the same every time for that mesh and
+//! setting, so the parent caches it, unlike a child that was killed. Its memory (V-HACD's voxels,
 //! CoACD's remeshing) is returned when it exits. OpenMP inside it runs on the threads the run
 //! lends it ([`super::CoreLender`]), waiting passively so that threads beyond the free cores do
 //! not spin against the workers that simulate.
 
 use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use super::{DecompositionParams, Parts, check_parts, decompose_and_measure};
+use super::{DecompositionParams, Made, check_parts, decompose_and_measure};
 use crate::geometry::mesh::TriMesh;
 
 #[derive(Serialize, Deserialize)]
@@ -23,8 +26,17 @@ struct Request {
     triangles: Vec<[u32; 3]>,
 }
 
+/// The worker's answer: the parts, or why the backend made none.
+#[derive(Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum Response {
+    Parts(super::Parts),
+    Failed(String),
+}
+
 /// Decomposes and measures `mesh` in a child process running `program args…` on `threads` threads.
-pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &DecompositionParams, threads: usize) -> Result<Parts> {
+/// `Err`: the child itself failed (killed, crashed, unstartable); `Ok(Err)`: the backend failed.
+pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &DecompositionParams, threads: usize) -> Result<Made> {
     // Removed when dropped, whatever the worker did.
     let scratch = tempfile::Builder::new().prefix("mjgrasp-decompose-").tempdir().context("cannot create a folder for the decomposition worker")?;
     let (request, response) = (scratch.path().join("request.json"), scratch.path().join("response.json"));
@@ -57,18 +69,27 @@ pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &Decom
         bail!("the {} decomposition worker {how}{}", params.backend(), if said.is_empty() { String::new() } else { format!(": {said}") });
     }
     let bytes = std::fs::read(&response).with_context(|| format!("the decomposition worker wrote no parts ({})", response.display()))?;
-    let parts: Parts = serde_json::from_slice(&bytes).context("the decomposition worker's parts are unreadable")?;
-    check_parts(&parts.hulls.hulls).map_err(anyhow::Error::msg)?;
-    Ok(parts)
+    match serde_json::from_slice(&bytes).context("the decomposition worker's parts are unreadable")? {
+        Response::Parts(parts) => {
+            check_parts(&parts.hulls.hulls).map_err(anyhow::Error::msg)?;
+            Ok(Ok(parts))
+        }
+        Response::Failed(why) => Ok(Err(why)),
+    }
 }
 
-/// The child's side (`mjgrasp decompose-worker`): reads a request, writes the parts.
+/// The child's side (`mjgrasp decompose-worker`): reads a request, writes the parts or the
+/// backend's failure (its error, or its panic's message: parry's hull panics on some meshes).
 pub fn serve(request: &Path, response: &Path) -> Result<()> {
     let bytes = std::fs::read(request).with_context(|| format!("{}: cannot read", request.display()))?;
     let request: Request = serde_json::from_slice(&bytes).with_context(|| format!("{}: not a decomposition request", request.display()))?;
     let mesh = TriMesh { vertices: request.vertices, triangles: request.triangles };
-    let parts = decompose_and_measure(&mesh, &request.params)?;
-    std::fs::write(response, serde_json::to_vec(&parts)?).with_context(|| format!("{}: cannot write", response.display()))
+    let answer = match catch_unwind(AssertUnwindSafe(|| decompose_and_measure(&mesh, &request.params))) {
+        Ok(Ok(parts)) => Response::Parts(parts),
+        Ok(Err(e)) => Response::Failed(format!("{e:#}")),
+        Err(panic) => Response::Failed(format!("{} panicked: {}", request.params.backend(), crate::pipeline::panic_message(&panic))),
+    };
+    std::fs::write(response, serde_json::to_vec(&answer)?).with_context(|| format!("{}: cannot write", response.display()))
 }
 
 fn signal_name(signal: i32) -> &'static str {

@@ -153,7 +153,7 @@ pub struct Decomposer {
     pub isolation: Isolation,
     pub cache: HullCache,
     /// The run's cores, lent to its decompositions ([`CoreLender`]).
-    pub cores: CoreLender,
+    cores: CoreLender,
 }
 
 /// Threads for a child's backend (CoACD's OpenMP): the run's cores that no other decomposition
@@ -193,6 +193,23 @@ impl Drop for CoreLoan<'_> {
     }
 }
 
+/// One backend's outcome on a mesh, and the cache entry it was read from, if it was.
+struct Attempt {
+    made: Made,
+    read_from: Option<PathBuf>,
+    backend: &'static str,
+}
+
+impl Attempt {
+    fn decomposed(self) -> Result<Decomposed> {
+        match (self.made, self.read_from) {
+            (Ok(parts), read_from) => Ok(Decomposed { parts, cached: read_from.is_some(), backend: self.backend, tried: Vec::new() }),
+            (Err(why), Some(entry)) => bail!("{why} (kept in the cache as {}; remove it to try again)", entry.display()),
+            (Err(why), None) => bail!(why),
+        }
+    }
+}
+
 /// An object's parts, whether they came from the cache, and the backend that made them.
 pub struct Decomposed {
     pub parts: Parts,
@@ -212,6 +229,11 @@ pub struct Candidate {
 }
 
 impl Decomposer {
+    /// A decomposer whose children may use the run's `cores`.
+    pub fn new(params: DecompositionParams, isolation: Isolation, cache: HullCache, cores: usize) -> Self {
+        Decomposer { params, isolation, cache, cores: CoreLender::new(cores) }
+    }
+
     /// The parts of `mesh` (object `name`).
     pub fn parts(&self, mesh: &TriMesh, name: &str) -> Result<Decomposed> {
         match &self.params {
@@ -221,13 +243,15 @@ impl Decomposer {
             }
             DecompositionParams::Auto(auto) => {
                 let coacd_params = DecompositionParams::Coacd(auto.coacd.clone());
-                let vhacd = match self.computed(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone())) {
+                let vhacd = self.attempt(mesh, name, &DecompositionParams::Vhacd(auto.vhacd.clone()));
+                let vhacd_cached = vhacd.as_ref().is_ok_and(|attempt| attempt.read_from.is_some());
+                let vhacd = match vhacd.and_then(Attempt::decomposed) {
                     Ok(vhacd) => vhacd,
                     // One backend failing on a mesh (parry's hull on some scales) leaves the other.
                     Err(e) => {
                         let coacd = self.computed(mesh, name, &coacd_params).with_context(|| format!("V-HACD failed ({e:#}), and CoACD"))?;
                         let failed = Candidate { backend: "vhacd".into(), excess_p95_mm: None, failed: Some(format!("{e:#}")) };
-                        return Ok(Decomposed { tried: vec![failed, coacd.candidate()], ..coacd });
+                        return Ok(Decomposed { tried: vec![failed, coacd.candidate()], cached: vhacd_cached && coacd.cached, ..coacd });
                     }
                 };
                 let mut tried = vec![vhacd.candidate()];
@@ -244,34 +268,45 @@ impl Decomposer {
         }
     }
 
-    /// A backend's parts, from the cache or computed (and then stored) — once per cache: while
-    /// another process computes the same entry, this one waits for it and reads it.
+    /// A backend's parts, from the cache or computed and stored.
     fn computed(&self, mesh: &TriMesh, name: &str, params: &DecompositionParams) -> Result<Decomposed> {
-        let backend = params.backend();
+        self.attempt(mesh, name, params)?.decomposed()
+    }
+
+    /// A backend's outcome, from the cache or computed (and then stored) — once per cache: while
+    /// another process computes the same entry, this one waits for it and reads it. A backend's
+    /// failure is stored too, so that `auto` does not pay for it again on every run. `Err`: the
+    /// backend's child did not answer (killed, crashed), which is not stored.
+    fn attempt(&self, mesh: &TriMesh, name: &str, params: &DecompositionParams) -> Result<Attempt> {
         let key = cache_key(mesh, params);
-        if let Some(parts) = self.cached_entry(&key, params) {
-            return Ok(Decomposed { parts, cached: true, backend, tried: Vec::new() });
+        let from_cache = |made| Attempt { made, read_from: self.cache.entry_path(&key), backend: params.backend() };
+        if let Some(made) = self.cached_entry(&key, params) {
+            return Ok(from_cache(made));
         }
         let _lock = self.cache.lock(&key, name);
-        if let Some(parts) = self.cached_entry(&key, params) {
-            return Ok(Decomposed { parts, cached: true, backend, tried: Vec::new() });
+        if let Some(made) = self.cached_entry(&key, params) {
+            return Ok(from_cache(made));
         }
-        let parts = match &self.isolation {
-            Isolation::InProcess => decompose_and_measure(mesh, params)?,
+        let made = match &self.isolation {
+            Isolation::InProcess => decompose_and_measure(mesh, params).map_err(|e| format!("{e:#}")),
             Isolation::ChildProcess { program, args } => {
                 let loan = self.cores.lend();
                 child::decompose(program, args, mesh, params, loan.threads)?
             }
         };
-        let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), parts: parts.clone() };
+        let stored = match &made {
+            Ok(parts) => Stored::Parts(parts.clone()),
+            Err(why) => Stored::Failed { failed: why.clone(), mjgrasp: crate::VERSION.into() },
+        };
+        let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), stored };
         self.cache.write(&key, &serde_json::to_vec(&entry)?);
-        Ok(Decomposed { parts, cached: false, backend, tried: Vec::new() })
+        Ok(Attempt { made, read_from: None, backend: params.backend() })
     }
 
     /// The cache's entry for `key`, when it holds a valid one for `params`.
-    fn cached_entry(&self, key: &str, params: &DecompositionParams) -> Option<Parts> {
+    fn cached_entry(&self, key: &str, params: &DecompositionParams) -> Option<Made> {
         let bytes = self.cache.read(key)?;
-        cached(&bytes, params).map_err(|problem| self.cache.report_invalid(key, &problem)).ok()
+        cached(&bytes, params).map_err(|problem| self.cache.report_invalid(key, &problem)).ok()?
     }
 }
 
@@ -294,22 +329,40 @@ pub fn decompose_and_measure(mesh: &TriMesh, params: &DecompositionParams) -> Re
 /// The layout of a cache entry; entries of another layout are decomposed again.
 const ENTRY_FORMAT: &str = "mjgrasp.hulls/3";
 
+/// A backend's outcome on one mesh: its parts, or why it made none (an error it returned or a
+/// panic; a killed or crashed child is not an outcome, only a failed attempt).
+pub type Made = Result<Parts, String>;
+
 #[derive(Serialize, Deserialize)]
 struct CacheEntry {
     format: String,
     params: DecompositionParams,
     #[serde(flatten)]
-    parts: Parts,
+    stored: Stored,
 }
 
-/// The parts of a cache entry, checked: the right layout and settings, solid finite parts.
-fn cached(bytes: &[u8], params: &DecompositionParams) -> Result<Parts, String> {
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum Stored {
+    Parts(Parts),
+    /// `mjgrasp`: the version that failed; another version tries again (its backend may differ).
+    Failed {
+        failed: String,
+        mjgrasp: String,
+    },
+}
+
+/// The outcome a cache entry holds, checked: the right layout and settings, solid finite parts.
+/// `None`: a failure that another mjgrasp version recorded.
+fn cached(bytes: &[u8], params: &DecompositionParams) -> Result<Option<Made>, String> {
     let entry: CacheEntry = serde_json::from_slice(bytes).map_err(|e| format!("not a hull entry: {e}"))?;
     if entry.format != ENTRY_FORMAT || &entry.params != params {
         return Err(format!("an entry of layout {} with other settings", entry.format));
     }
-    check_parts(&entry.parts.hulls.hulls)?;
-    Ok(entry.parts)
+    match entry.stored {
+        Stored::Parts(parts) => check_parts(&parts.hulls.hulls).map(|()| Some(Ok(parts))),
+        Stored::Failed { failed, mjgrasp } => Ok((mjgrasp == crate::VERSION).then_some(Err(failed))),
+    }
 }
 
 /// Parts MuJoCo can build: at least one, each of four or more finite points.
@@ -346,17 +399,12 @@ mod tests {
         // Every computation fails: V-HACD's (not cached) reaches the worker, CoACD's is cached.
         let program = child::tests::script(dir.path(), "echo 'hull: unfinished work' >&2; exit 101");
         let isolation = Isolation::ChildProcess { program, args: Vec::new() };
-        let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation, cache, cores: CoreLender::new(1) };
+        let decomposer = Decomposer::new(DecompositionParams::Auto(auto.clone()), isolation, cache, 1);
         let got = decomposer.parts(&mesh, "box").unwrap();
         assert_eq!((got.backend, got.tried.len()), ("coacd", 2));
         assert_eq!((got.tried[0].excess_p95_mm, got.tried[1].excess_p95_mm), (None, Some(2.0)));
         assert!(got.tried[0].failed.as_deref().is_some_and(|why| why.contains("unfinished work")), "{:?}", got.tried[0]);
-        let lonely = Decomposer {
-            params: DecompositionParams::Auto(auto),
-            isolation: decomposer.isolation.clone(),
-            cache: HullCache::new(None),
-            cores: CoreLender::new(1),
-        };
+        let lonely = Decomposer::new(DecompositionParams::Auto(auto), decomposer.isolation.clone(), HullCache::new(None), 1);
         let e = format!("{:#}", lonely.parts(&mesh, "box").err().unwrap());
         assert!(e.starts_with("V-HACD failed (") && e.contains("), and CoACD: "), "{e}");
     }
@@ -380,7 +428,8 @@ mod tests {
         let distances = |p95_mm| Distances { p50_mm: 0.0, p95_mm, max_mm: p95_mm, beyond_1mm: 0.0 };
         let cube = (0..8).map(|i| [i & 1, (i >> 1) & 1, (i >> 2) & 1].map(|b| 0.1 * b as f64)).collect();
         let error = SurfaceError { excess: distances(p95), missing: distances(0.0), samples: 100, watertight: true };
-        let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), parts: Parts { hulls: Decomposition { hulls: vec![cube] }, error } };
+        let stored = Stored::Parts(Parts { hulls: Decomposition { hulls: vec![cube] }, error });
+        let entry = CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), stored };
         cache.write(&cache_key(mesh, &params), &serde_json::to_vec(&entry).unwrap());
     }
 
@@ -393,10 +442,43 @@ mod tests {
             let cache = HullCache::new(Some(dir.path().to_path_buf()));
             store(&cache, &mesh, DecompositionParams::Vhacd(auto.vhacd.clone()), vhacd);
             store(&cache, &mesh, DecompositionParams::Coacd(auto.coacd.clone()), coacd);
-            let decomposer = Decomposer { params: DecompositionParams::Auto(auto.clone()), isolation: Isolation::InProcess, cache, cores: CoreLender::new(1) };
+            let decomposer = Decomposer::new(DecompositionParams::Auto(auto.clone()), Isolation::InProcess, cache, 1);
             let got = decomposer.parts(&mesh, "box").unwrap();
             assert_eq!((got.backend, got.tried.len(), got.cached), (chosen, tried, true), "V-HACD {vhacd} mm, CoACD {coacd} mm");
             assert_eq!(got.tried[0], Candidate { backend: "vhacd".into(), excess_p95_mm: Some(vhacd), failed: None });
         }
+    }
+
+    #[test]
+    fn a_backend_failure_is_cached_and_a_dead_worker_is_not() {
+        let mesh = crate::demo::shapes::box_mesh(0.1, 0.1, 0.1);
+        let auto = AutoParams::default();
+        let answers_failure =
+            r#"while [ $# -gt 0 ]; do [ "$1" = --response ] && out=$2; shift; done; echo '{"failed": "vhacd panicked: unfinished work"}' > "$out""#;
+        for (body, said, runs) in [(answers_failure, "unfinished work", 1), ("kill -KILL $$", "SIGKILL", 2)] {
+            let dir = tempfile::tempdir().unwrap();
+            let cache = HullCache::new(Some(dir.path().join("cache")));
+            store(&cache, &mesh, DecompositionParams::Coacd(auto.coacd.clone()), 2.0);
+            let count = dir.path().join("runs");
+            let program = child::tests::script(dir.path(), &format!("echo run >> {}; {body}", count.display()));
+            let decomposer = Decomposer::new(DecompositionParams::Auto(auto.clone()), Isolation::ChildProcess { program, args: Vec::new() }, cache, 1);
+            let got: Vec<Decomposed> = (0..2).map(|_| decomposer.parts(&mesh, "box").unwrap()).collect();
+            let why: Vec<&str> = got.iter().map(|g| g.tried[0].failed.as_deref().unwrap()).collect();
+            assert_eq!(std::fs::read_to_string(&count).unwrap().lines().count(), runs, "{why:?}");
+            assert!(why.iter().all(|w| w.contains(said)), "{why:?}");
+            assert_eq!((why[1].contains("kept in the cache"), got[1].cached), (runs == 1, runs == 1), "{why:?}");
+            assert!(!got[0].cached && got.iter().all(|g| g.backend == "coacd"));
+        }
+    }
+
+    #[test]
+    fn a_failure_another_version_recorded_is_tried_again() {
+        let params = DecompositionParams::default();
+        let entry = |mjgrasp: &str| {
+            let stored = Stored::Failed { failed: "no solid part".into(), mjgrasp: mjgrasp.into() };
+            serde_json::to_vec(&CacheEntry { format: ENTRY_FORMAT.into(), params: params.clone(), stored }).unwrap()
+        };
+        assert_eq!(cached(&entry(crate::VERSION), &params), Ok(Some(Err("no solid part".into()))));
+        assert_eq!(cached(&entry("0.3.2"), &params), Ok(None));
     }
 }
