@@ -17,6 +17,7 @@ pub mod merge;
 pub mod metrics;
 pub mod object;
 pub mod outcome;
+pub mod panic;
 pub mod pipeline;
 pub mod prepare;
 pub mod progress;

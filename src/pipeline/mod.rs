@@ -285,12 +285,7 @@ impl<I, O> InOrder<I, O> {
 }
 
 fn panic_error(panic: &Box<dyn std::any::Any + Send>) -> anyhow::Error {
-    anyhow!("internal error: {}", panic_message(panic))
-}
-
-/// What a panic said (its payload when it is text).
-pub(crate) fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
-    panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_else(|| "panic".into())
+    anyhow!("internal error: {}", crate::panic::message(panic))
 }
 
 #[cfg(test)]

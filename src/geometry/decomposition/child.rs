@@ -87,7 +87,7 @@ pub fn serve(request: &Path, response: &Path) -> Result<()> {
     let answer = match catch_unwind(AssertUnwindSafe(|| decompose_and_measure(&mesh, &request.params))) {
         Ok(Ok(parts)) => Response::Parts(parts),
         Ok(Err(e)) => Response::Failed(format!("{e:#}")),
-        Err(panic) => Response::Failed(format!("{} panicked: {}", request.params.backend(), crate::pipeline::panic_message(&panic))),
+        Err(panic) => Response::Failed(format!("{} panicked: {}", request.params.backend(), crate::panic::message(&panic))),
     };
     std::fs::write(response, serde_json::to_vec(&answer)?).with_context(|| format!("{}: cannot write", response.display()))
 }
