@@ -144,6 +144,20 @@ fn a_coacd_library_that_aborts_costs_each_object_not_the_run() {
         assert!(text.contains("meshes/") && text.contains(".obj: convex decomposition failed"), "names the mesh: {text}");
         assert!(text.contains("died from signal 6 (SIGABRT") && text.contains("terminate called: bad cut"), "{text}");
     }
+    // A missing library is the machine's problem, not the mesh's: it is not kept in the cache.
+    let bottle = dataset.join("grasps/Bottle_demo_bottle_1.0.h5");
+    let prepare = |library: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_mjgrasp"))
+            .args(["prepare", "--decomposition", "coacd", "--coacd-resolution", "500", "--cache", dir.path().join("cache").to_str().unwrap()])
+            .arg(&bottle)
+            .env("MJGRASP_COACD_LIB", library)
+            .output()
+            .unwrap()
+    };
+    let missing = prepare(&dir.path().join("no-such-lib.so"));
+    assert!(stderr(&missing).contains("no-such-lib.so is missing"), "{}", stderr(&missing));
+    let fetched = prepare(&mjgrasp::geometry::decomposition::coacd::library_path());
+    assert!(fetched.status.success(), "the next run decomposes: {}", stderr(&fetched));
 }
 
 #[test]

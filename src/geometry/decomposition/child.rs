@@ -16,7 +16,7 @@ use std::process::{Command, Stdio};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
-use super::{DecompositionParams, Made, check_parts, decompose_and_measure};
+use super::{DecompositionParams, Made, backend_available, check_parts, decompose_and_measure};
 use crate::geometry::mesh::TriMesh;
 
 #[derive(Serialize, Deserialize)]
@@ -84,6 +84,7 @@ pub fn serve(request: &Path, response: &Path) -> Result<()> {
     let bytes = std::fs::read(request).with_context(|| format!("{}: cannot read", request.display()))?;
     let request: Request = serde_json::from_slice(&bytes).with_context(|| format!("{}: not a decomposition request", request.display()))?;
     let mesh = TriMesh { vertices: request.vertices, triangles: request.triangles };
+    backend_available(&request.params)?;
     let answer = match catch_unwind(AssertUnwindSafe(|| decompose_and_measure(&mesh, &request.params))) {
         Ok(Ok(parts)) => Response::Parts(parts),
         Ok(Err(e)) => Response::Failed(format!("{e:#}")),

@@ -137,7 +137,7 @@ type Free = unsafe extern "C" fn(CoacdMeshArray);
 type SetLogLevel = unsafe extern "C" fn(*const c_char);
 
 /// The library, loaded once: it is never unloaded (its OpenMP threads outlive a call).
-fn library() -> Result<&'static libloading::Library> {
+pub(super) fn library() -> Result<&'static libloading::Library> {
     static LIBRARY: OnceLock<libloading::Library> = OnceLock::new();
     if let Some(library) = LIBRARY.get() {
         return Ok(library);

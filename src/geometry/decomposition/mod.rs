@@ -288,7 +288,10 @@ impl Decomposer {
             return Ok(from_cache(made));
         }
         let made = match &self.isolation {
-            Isolation::InProcess => decompose_and_measure(mesh, params).map_err(|e| format!("{e:#}")),
+            Isolation::InProcess => {
+                backend_available(params)?;
+                decompose_and_measure(mesh, params).map_err(|e| format!("{e:#}"))
+            }
             Isolation::ChildProcess { program, args } => {
                 let loan = self.cores.lend();
                 child::decompose(program, args, mesh, params, loan.threads)?
@@ -307,6 +310,15 @@ impl Decomposer {
     fn cached_entry(&self, key: &str, params: &DecompositionParams) -> Option<Made> {
         let bytes = self.cache.read(key)?;
         cached(&bytes, params).map_err(|problem| self.cache.report_invalid(key, &problem)).ok()?
+    }
+}
+
+/// What a backend needs from its environment (CoACD's library): checked before it runs, so that a
+/// missing library fails the attempt instead of being cached as the mesh's failure.
+pub fn backend_available(params: &DecompositionParams) -> Result<()> {
+    match params {
+        DecompositionParams::Coacd(_) => coacd::library().map(drop),
+        _ => Ok(()),
     }
 }
 
