@@ -131,7 +131,17 @@ def test_progress_and_custom_protocols(demo, cache):
         mjgrasp.evaluate(mug, None, protocol={"name": "broken"})
 
 
-def test_ctrl_c_stops_the_run_promptly(demo, cache):
+@pytest.fixture
+def ctrl_c_raises():
+    """SIGINT raising KeyboardInterrupt, as in an interactive session. A process started in the
+    background by a non-interactive shell inherits SIGINT ignored, and Python then installs no
+    handler: the signal would be dropped before it reached the engine."""
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, inherited)
+
+
+def test_ctrl_c_stops_the_run_promptly(demo, cache, ctrl_c_raises):
     bowl = demo / "grasps" / "Bowl_demo_bowl_1.0.h5"
     # A protocol long enough that the run cannot finish before the signal.
     slow = mjgrasp.protocol("lift")
