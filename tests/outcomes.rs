@@ -88,7 +88,9 @@ fn the_exit_status_says_whether_all_some_or_none_was_evaluated() {
     assert_eq!(status(&mixed), Some(1), "{}", stderr(&mixed));
     assert!(stderr(&mixed).contains("model none: nothing evaluated (1 objects failed): left out"), "{}", stderr(&mixed));
     assert!(!std::fs::read_to_string(f.path("report-mixed/table.md")).unwrap().contains("| none"), "no 0 % row");
-    assert_eq!(status(&report("report-none", &["none"])), Some(2));
+    let nothing_reported = report("report-none", &["none"]);
+    assert_eq!(status(&nothing_reported), Some(2));
+    assert!(stderr(&nothing_reported).ends_with("mjgrasp: error: no model run evaluated any object: nothing to report\n"), "{}", stderr(&nothing_reported));
 
     // `prepare` and `hulls` count their failures the same way.
     let cache = f.path("cache");
@@ -107,6 +109,8 @@ fn the_exit_status_says_whether_all_some_or_none_was_evaluated() {
         &broken,
     ]);
     assert_eq!(status(&hulls), Some(2), "{}", stderr(&hulls));
+    assert!(stderr(&hulls).ends_with("mjgrasp: error: no object was decomposed\n"), "each command says what it did not do: {}", stderr(&hulls));
+    assert!(stderr(&none).ends_with("mjgrasp: error: nothing was evaluated\n"), "{}", stderr(&none));
 }
 
 #[test]

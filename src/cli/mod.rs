@@ -388,12 +388,13 @@ pub fn main(args: impl IntoIterator<Item = OsString>, worker: &Isolation) -> u8 
             return if e.use_stderr() { Outcome::Nothing.exit_code() } else { 0 };
         }
     };
+    let nothing_done = cli.command.nothing_done();
     match run(cli, worker) {
         Ok(outcome) => {
             match outcome {
                 Outcome::Complete => {}
                 Outcome::Partial => eprintln!("mjgrasp: some of the work failed (said above); the rest is written"),
-                Outcome::Nothing => eprintln!("mjgrasp: error: nothing was evaluated"),
+                Outcome::Nothing => eprintln!("mjgrasp: error: {nothing_done}"),
             }
             outcome.exit_code()
         }

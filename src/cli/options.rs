@@ -110,6 +110,16 @@ pub enum Command {
     },
 }
 
+impl Command {
+    /// What the command says when it did none of its work (exit status 2), in its own words.
+    pub fn nothing_done(&self) -> &'static str {
+        match self {
+            Command::Prepare(_) | Command::Hulls(_) => "no object was decomposed",
+            _ => "nothing was evaluated",
+        }
+    }
+}
+
 #[derive(clap::Args)]
 pub struct EvalArgs {
     /// Dataset root: an ACRONYM layout (grasps/*.h5, meshes/) or a folder of meshes and object
