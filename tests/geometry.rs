@@ -1,6 +1,7 @@
 //! Collision geometry: parts written with `mjgrasp hulls` and read back with `--hulls` give the
 //! records of decomposing; bad part files are named; CoACD runs through its C library in a child
-//! process, and a library that aborts costs each object, never the run.
+//! process, and a library that aborts costs each object, never the run; plane cuts cover the
+//! surface.
 
 mod common;
 
@@ -205,6 +206,25 @@ fn auto_keeps_vhacd_parts_within_the_error_target_and_takes_coacd_for_the_others
         "2",
     ]);
     assert!(stderr(&refused).contains("--excess-target-mm needs --decomposition auto"), "{}", stderr(&refused));
+}
+
+#[test]
+fn plane_cuts_hug_the_bowl_closer_than_v_hacd_and_miss_none_of_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 2);
+    let bowl = dataset.join("grasps/Bowl_demo_bowl_1.0.h5");
+    let geometry = |name: &str, flags: &[&str]| {
+        let cache = dir.path().join("cache");
+        let summary = eval(&dataset, &dir.path().join(name), &[flags, &["--cache", cache.to_str().unwrap(), bowl.to_str().unwrap()]].concat());
+        (summary["decomposition"].clone(), summary["objects"][0]["geometry"].clone())
+    };
+    let (_, vhacd) = geometry("vhacd", &["--decomposition", "vhacd"]);
+    let (settings, cuts) = geometry("cuts", &["--decomposition", "cuts", "--max-hulls", "40"]);
+    assert_eq!((settings["backend"].as_str(), settings["tolerance_mm"].as_f64(), settings["max_hulls"].as_u64()), (Some("cuts"), Some(1.0), Some(40)));
+    let error = |g: &serde_json::Value, way: &str, at: &str| g["surface_error"][way][at].as_f64().unwrap();
+    assert!(error(&cuts, "excess", "p95_mm") < error(&vhacd, "excess", "p95_mm"), "cuts {cuts}, V-HACD {vhacd}");
+    assert!(error(&cuts, "missing", "max_mm") < 1e-6, "{cuts}");
+    assert!(cuts["hull_count"].as_u64().unwrap() <= 40, "{cuts}");
 }
 
 /// The decomposition workers of a process, by their command line.

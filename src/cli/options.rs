@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::batch::DEFAULT_STEP_BUDGET;
-use crate::geometry::decomposition::{AutoParams, CoacdParams, DecompositionParams, Preprocess, VhacdParams};
+use crate::geometry::decomposition::{AutoParams, CoacdParams, CutsParams, DecompositionParams, Preprocess, VhacdParams};
 use crate::inputs::conventions::GraspFormat;
 use crate::metrics::emd::EmdParams;
 use crate::protocol::PRESETS;
@@ -251,6 +251,9 @@ pub enum Backend {
     Vhacd,
     /// CoACD (its C library, fetched by scripts/fetch-coacd.sh).
     Coacd,
+    /// Plane cuts of the surface, each piece's exact hull, until every part is within --cuts-tolerance-mm
+    /// (seconds where CoACD takes minutes; docs/geometry.md).
+    Cuts,
     /// V-HACD; CoACD where V-HACD misses --excess-target-mm and CoACD is closer to the surface.
     Auto,
 }
@@ -265,7 +268,7 @@ pub struct DecompositionArgs {
     /// tool) instead of decomposing.
     #[arg(long, value_name = "DIR")]
     pub hulls: Option<PathBuf>,
-    /// At most this many parts [default: 64 for V-HACD, no limit for CoACD].
+    /// At most this many parts [default: 64 for V-HACD and cuts, no limit for CoACD].
     #[arg(long)]
     pub max_hulls: Option<u32>,
     /// auto: the excess p95 (mm) V-HACD's parts may have before CoACD is used [default: 3].
@@ -277,6 +280,9 @@ pub struct DecompositionArgs {
     /// V-HACD: concavity tolerated per part, as a fraction of the bounding-box diagonal [default: 0.01].
     #[arg(long)]
     pub vhacd_concavity: Option<f64>,
+    /// Cuts: a part is cut again while its excess p95 is above this [default: 1 mm].
+    #[arg(long, value_name = "MM")]
+    pub cuts_tolerance_mm: Option<f64>,
     /// CoACD: concavity threshold, smaller gives more and tighter parts [default: 0.05].
     #[arg(long)]
     pub coacd_threshold: Option<f64>,
@@ -315,8 +321,9 @@ impl DecompositionArgs {
             || self.coacd_mcts_depth.is_some()
             || self.coacd_max_hull_vertices.is_some();
         let vhacd_given = self.vhacd_resolution.is_some() || self.vhacd_concavity.is_some();
+        let cuts_given = self.cuts_tolerance_mm.is_some();
         if let Some(dir) = &self.hulls {
-            if coacd_given || vhacd_given || self.max_hulls.is_some() || self.excess_target_mm.is_some() || self.decomposition != Backend::Auto {
+            if coacd_given || vhacd_given || cuts_given || self.max_hulls.is_some() || self.excess_target_mm.is_some() || self.decomposition != Backend::Auto {
                 return Err("--hulls uses given parts: it takes no decomposition options".into());
             }
             return Ok(DecompositionParams::Given { dir: dir.clone() });
@@ -325,10 +332,12 @@ impl DecompositionArgs {
             return Err("--excess-target-mm needs --decomposition auto".into());
         }
         match self.decomposition {
-            Backend::Vhacd if coacd_given => Err("--coacd-* options need --decomposition coacd or auto".into()),
-            Backend::Coacd if vhacd_given => Err("--vhacd-* options need --decomposition vhacd or auto".into()),
+            Backend::Vhacd | Backend::Cuts if coacd_given => Err("--coacd-* options need --decomposition coacd or auto".into()),
+            Backend::Coacd | Backend::Cuts if vhacd_given => Err("--vhacd-* options need --decomposition vhacd or auto".into()),
+            Backend::Vhacd | Backend::Coacd | Backend::Auto if cuts_given => Err("--cuts-* options need --decomposition cuts".into()),
             Backend::Vhacd => Ok(DecompositionParams::Vhacd(self.vhacd())),
             Backend::Coacd => Ok(DecompositionParams::Coacd(self.coacd())),
+            Backend::Cuts => Ok(DecompositionParams::Cuts(self.cuts())),
             Backend::Auto => Ok(DecompositionParams::Auto(AutoParams {
                 target_excess_p95_mm: self.excess_target_mm.unwrap_or(AutoParams::default().target_excess_p95_mm),
                 vhacd: self.vhacd(),
@@ -344,6 +353,11 @@ impl DecompositionArgs {
             concavity: self.vhacd_concavity.unwrap_or(d.concavity),
             max_hulls: self.max_hulls.unwrap_or(d.max_hulls),
         }
+    }
+
+    fn cuts(&self) -> CutsParams {
+        let d = CutsParams::default();
+        CutsParams { tolerance_mm: self.cuts_tolerance_mm.unwrap_or(d.tolerance_mm), max_hulls: self.max_hulls.unwrap_or(d.max_hulls) }
     }
 
     fn coacd(&self) -> CoacdParams {
@@ -486,6 +500,7 @@ impl CliNames {
             "concavity" => "--vhacd-concavity",
             "max_hulls" => "--max-hulls",
             "target_excess_p95_mm" => "--excess-target-mm",
+            "tolerance_mm" => "--cuts-tolerance-mm",
             "threshold" => "--coacd-threshold",
             "preprocess_resolution" => "--coacd-preprocess-resolution",
             "sample_resolution" => "--coacd-resolution",
@@ -544,9 +559,24 @@ mod tests {
         let Ok(DecompositionParams::Auto(auto)) = params(&flags) else { panic!("auto expected") };
         let expected = CoacdParams { mcts_iterations: 9, mcts_nodes: 7, mcts_max_depth: 2, sample_resolution: 500, ..CoacdParams::default() };
         assert_eq!(auto.coacd, expected);
-        for pair in flags.chunks(2) {
-            let refused = params(&[&["--decomposition", "vhacd"], pair].concat());
-            assert_eq!(refused, Err("--coacd-* options need --decomposition coacd or auto".into()), "{pair:?}");
+        for backend in ["vhacd", "cuts"] {
+            for pair in flags.chunks(2) {
+                let refused = params(&[&["--decomposition", backend], pair].concat());
+                assert_eq!(refused, Err("--coacd-* options need --decomposition coacd or auto".into()), "{backend} {pair:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_cuts_flags_reach_their_backend_and_no_other() {
+        let cuts = params(&["--decomposition", "cuts", "--cuts-tolerance-mm", "2", "--max-hulls", "40"]);
+        assert_eq!(cuts, Ok(DecompositionParams::Cuts(CutsParams { tolerance_mm: 2.0, max_hulls: 40 })));
+        for backend in ["vhacd", "coacd", "auto"] {
+            assert_eq!(
+                params(&["--decomposition", backend, "--cuts-tolerance-mm", "2"]),
+                Err("--cuts-* options need --decomposition cuts".into()),
+                "{backend}"
+            );
         }
     }
 }

@@ -1,8 +1,8 @@
 //! Convex decomposition: the parts an object collides with, and how far they are from its surface.
 //!
 //! MuJoCo collides a mesh geom through its convex hull, so a concave object (a mug's cavity, a
-//! bowl) needs several parts. Backends: V-HACD ([`vhacd`], parry3d-f64) and CoACD ([`coacd`],
-//! its C library); or parts given as files ([`hull_files`]). A [`Decomposer`] runs the backend —
+//! bowl) needs several parts. Backends: V-HACD ([`vhacd`], parry3d-f64), plane cuts ([`cuts`])
+//! and CoACD ([`coacd`], its C library); or parts given as files ([`hull_files`]). A [`Decomposer`] runs the backend —
 //! in a child process when asked ([`child`]), so that an abort inside C++ or a runaway allocation
 //! costs one object and its memory is returned when the child ends — measures the parts' surface
 //! error ([`crate::geometry::surface_error`]) and keeps both in the hull cache
@@ -10,6 +10,7 @@
 
 pub mod child;
 pub mod coacd;
+pub mod cuts;
 pub mod hull_files;
 pub mod vhacd;
 
@@ -24,6 +25,7 @@ use crate::geometry::mesh::TriMesh;
 use crate::geometry::surface_error::{SurfaceError, surface_error};
 
 pub use coacd::{CoacdParams, Preprocess};
+pub use cuts::CutsParams;
 pub use vhacd::VhacdParams;
 
 /// Where an object's parts come from, recorded in every report.
@@ -32,6 +34,7 @@ pub use vhacd::VhacdParams;
 pub enum DecompositionParams {
     Vhacd(VhacdParams),
     Coacd(CoacdParams),
+    Cuts(CutsParams),
     /// V-HACD, and CoACD for an object whose V-HACD parts miss the error target and whose CoACD parts are closer.
     Auto(AutoParams),
     /// Parts read from `DIR/<object>/` (`mjgrasp hulls` writes them; another tool may).
@@ -90,6 +93,7 @@ impl DecompositionParams {
         match self {
             DecompositionParams::Vhacd(v) => v.check(""),
             DecompositionParams::Coacd(c) => c.check(""),
+            DecompositionParams::Cuts(c) => c.check(""),
             DecompositionParams::Auto(a) => {
                 if !(a.target_excess_p95_mm.is_finite() && a.target_excess_p95_mm > 0.0) {
                     return Err(("target_excess_p95_mm".into(), a.target_excess_p95_mm.to_string(), "must be a positive number of mm"));
@@ -105,6 +109,7 @@ impl DecompositionParams {
         match self {
             DecompositionParams::Vhacd(_) => "vhacd",
             DecompositionParams::Coacd(_) => "coacd",
+            DecompositionParams::Cuts(_) => "cuts",
             DecompositionParams::Auto(_) => "auto",
             DecompositionParams::Given { .. } => "given",
         }
@@ -327,6 +332,7 @@ pub fn decompose_and_measure(mesh: &TriMesh, params: &DecompositionParams) -> Re
     let hulls = match params {
         DecompositionParams::Vhacd(p) => vhacd::decompose(mesh, p)?,
         DecompositionParams::Coacd(p) => coacd::decompose(mesh, p)?,
+        DecompositionParams::Cuts(p) => cuts::decompose(mesh, p)?,
         DecompositionParams::Auto(_) => bail!("auto chooses between backends; it is not one"),
         DecompositionParams::Given { dir } => bail!("parts given in {} are read, not computed", dir.display()),
     };

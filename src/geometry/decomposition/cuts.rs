@@ -1,0 +1,308 @@
+//! Plane cuts: the mesh's surface cut by planes, recursively, each piece's part the exact convex
+//! hull of its clipped triangles — until every part sticks out of the object by at most a
+//! tolerance, or the part budget is spent.
+//!
+//! Why it covers the object: a piece is the surface inside a convex cell (the cuts that made it),
+//! and the object's solid inside that cell is bounded by that surface and by the cut faces, whose
+//! rims are the clipped triangles' new edges. The hull of the piece's points holds that boundary,
+//! so it holds the solid: no part ever misses surface, and the parts only add excess.
+//!
+//! Each step cuts the part that sticks out most (its excess p95 — measured as the surface error
+//! measures it — times its hull's area), choosing among planes across the piece's principal and
+//! coordinate axes the one whose halves stick out least. It is CoACD's idea (Wei et al. 2022)
+//! without its tree search and remeshing, so it costs seconds where CoACD takes minutes; its
+//! error and agreement against CoACD's are in docs/geometry.md.
+
+use anyhow::{Result, bail};
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use parry3d_f64::math::Vector as PVector;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::TriMeshFlags;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::mesh::TriMesh;
+use crate::geometry::winding::WindingNumber;
+
+/// Keys left out take their defaults.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct CutsParams {
+    /// A part is cut again while its excess p95 is above this, mm.
+    pub tolerance_mm: f64,
+    pub max_hulls: u32,
+}
+
+impl Default for CutsParams {
+    fn default() -> Self {
+        CutsParams { tolerance_mm: 1.0, max_hulls: 64 }
+    }
+}
+
+impl CutsParams {
+    pub fn check(&self, prefix: &str) -> Result<(), super::OutOfRange> {
+        if !(self.tolerance_mm.is_finite() && self.tolerance_mm > 0.0) {
+            return Err((format!("{prefix}tolerance_mm"), self.tolerance_mm.to_string(), "must be a positive number of mm"));
+        }
+        if self.max_hulls == 0 {
+            return Err((format!("{prefix}max_hulls"), "0".into(), "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Points sampled on a candidate part's hull to measure its excess.
+const SAMPLES_PER_PART: usize = 160;
+/// Cut positions along each axis, as fractions of the piece's extent.
+const CUT_FRACTIONS: [f64; 3] = [0.3, 0.5, 0.7];
+const SEED: u64 = 0x6375_7473;
+/// Smaller pieces are slivers of a cut along a face, not parts: 1 mm³.
+const MIN_PART_VOLUME: f64 = 1e-9;
+
+type Triangle = [Vector3<f64>; 3];
+
+/// A piece of the surface and its part.
+struct Piece {
+    triangles: Vec<Triangle>,
+    hull: Vec<[f64; 3]>,
+    /// The part's excess p95, m.
+    excess: f64,
+    area: f64,
+}
+
+impl Piece {
+    /// What cutting this piece is worth: how far its part sticks out, over how much surface.
+    fn badness(&self) -> f64 {
+        self.excess * self.area
+    }
+}
+
+/// Measures a part's excess against the object as `surface_error` does, on fewer points: 0
+/// inside the object, else the distance to its surface. Inside is judged by the surface's
+/// pseudo-normals (Bærentzen and Aanæs 2005: free with the distance query) on a closed mesh,
+/// and by the winding number on an open one, where pseudo-normals mislead near the holes.
+struct Judge {
+    winding: Option<WindingNumber>,
+    surface: parry3d_f64::shape::TriMesh,
+    rng: ChaCha8Rng,
+}
+
+impl Judge {
+    fn new(mesh: &TriMesh) -> Result<Judge> {
+        let vertices = mesh.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
+        // Pseudo-normals need outward triangles: a mesh wound inwards has a negative volume.
+        let inwards = signed_volume(mesh) < 0.0;
+        let triangles = mesh.triangles.iter().map(|&[a, b, c]| if inwards { [a, c, b] } else { [a, b, c] }).collect();
+        let flags = TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES;
+        let Ok(surface) = parry3d_f64::shape::TriMesh::with_flags(vertices, triangles, flags) else {
+            bail!("the mesh cannot be indexed for distance queries");
+        };
+        let winding = (!mesh.is_watertight()).then(|| WindingNumber::new(mesh));
+        Ok(Judge { winding, surface, rng: ChaCha8Rng::seed_from_u64(SEED) })
+    }
+
+    fn piece(&mut self, triangles: Vec<Triangle>) -> Option<Piece> {
+        let mut points: Vec<[f64; 3]> = triangles.iter().flatten().map(|v| [v.x, v.y, v.z]).collect();
+        points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        points.dedup();
+        let hull = TriMesh::convex_hull(&points);
+        let faces: Vec<Triangle> = hull.triangles.iter().map(|t| t.map(|i| Vector3::from(hull.vertices[i as usize]))).collect();
+        let area: f64 = faces.iter().map(triangle_area).sum();
+        // A flat piece (a cut along a face of the mesh) makes no solid part.
+        let volume = faces.iter().map(|[a, b, c]| a.dot(&b.cross(c))).sum::<f64>() / 6.0;
+        if faces.len() < 4 || volume.abs() < MIN_PART_VOLUME {
+            return None;
+        }
+        let points: Vec<Vector3<f64>> = (0..SAMPLES_PER_PART).map(|_| sample(&faces, area, &mut self.rng)).collect();
+        let mut excess: Vec<f64> = points.iter().map(|p| self.excess_at(p)).collect();
+        excess.sort_by(f64::total_cmp);
+        let p95 = excess[(0.95 * excess.len() as f64).ceil() as usize - 1];
+        Some(Piece { triangles, hull: hull.vertices, excess: p95, area })
+    }
+
+    fn excess_at(&self, p: &Vector3<f64>) -> f64 {
+        let point = PVector::new(p.x, p.y, p.z);
+        let projection = self.surface.project_local_point(point, false);
+        let inside = match &self.winding {
+            Some(winding) => winding.at(p) >= 0.5,
+            None => projection.is_inside,
+        };
+        if inside { 0.0 } else { (point - projection.point).length() }
+    }
+}
+
+fn signed_volume(mesh: &TriMesh) -> f64 {
+    let v = |i: u32| Vector3::from(mesh.vertices[i as usize]);
+    mesh.triangles.iter().map(|&[a, b, c]| v(a).dot(&v(b).cross(&v(c)))).sum::<f64>() / 6.0
+}
+
+/// The parts of `mesh`, each a point list whose convex hull is the part.
+pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]>>> {
+    let mut judge = Judge::new(mesh)?;
+    let triangles: Vec<Triangle> = mesh.triangles.iter().map(|t| t.map(|i| Vector3::from(mesh.vertices[i as usize]))).collect();
+    let Some(whole) = judge.piece(triangles) else { bail!("the mesh has no solid hull") };
+    let tolerance = params.tolerance_mm * 1e-3;
+    let mut done = Vec::new();
+    let mut pending = vec![whole];
+    while let Some(worst) = pending.iter().enumerate().max_by(|a, b| a.1.badness().total_cmp(&b.1.badness())).map(|(k, _)| k) {
+        let piece = pending.swap_remove(worst);
+        if piece.excess <= tolerance || done.len() + pending.len() + 2 > params.max_hulls as usize {
+            done.push(piece);
+            continue;
+        }
+        match best_cut(&piece, &mut judge) {
+            Some(halves) => pending.extend(halves),
+            None => done.push(piece),
+        }
+    }
+    Ok(done.into_iter().map(|p| p.hull).collect())
+}
+
+/// The two pieces of the candidate cut whose parts stick out least in all (excess × area).
+fn best_cut(piece: &Piece, judge: &mut Judge) -> Option<[Piece; 2]> {
+    let mut best: Option<(f64, [Piece; 2])> = None;
+    for axis in cut_axes(&piece.triangles) {
+        let (lo, hi) = piece.triangles.iter().flatten().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)));
+        for fraction in CUT_FRACTIONS {
+            let offset = lo + fraction * (hi - lo);
+            let (below, above) = clip(&piece.triangles, &axis, offset);
+            let (Some(below), Some(above)) = (judge.piece(below), judge.piece(above)) else { continue };
+            let cost = below.badness() + above.badness();
+            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                best = Some((cost, [below, above]));
+            }
+        }
+    }
+    best.map(|(_, halves)| halves)
+}
+
+/// The piece's principal axes (of its vertices' spread) and the coordinate axes.
+fn cut_axes(triangles: &[Triangle]) -> Vec<Vector3<f64>> {
+    let n = (triangles.len() * 3) as f64;
+    let mean = triangles.iter().flatten().sum::<Vector3<f64>>() / n;
+    let spread = triangles.iter().flatten().fold(Matrix3::zeros(), |m, v| m + (v - mean) * (v - mean).transpose()) / n;
+    let principal = SymmetricEigen::new(spread).eigenvectors;
+    let mut axes: Vec<Vector3<f64>> = principal.column_iter().map(|c| c.normalize()).collect();
+    axes.extend([Vector3::x(), Vector3::y(), Vector3::z()]);
+    axes
+}
+
+/// The triangles' parts below and above the plane `axis · p = offset`; a triangle the plane
+/// crosses is cut along it, and both sides get the cut's points.
+fn clip(triangles: &[Triangle], axis: &Vector3<f64>, offset: f64) -> (Vec<Triangle>, Vec<Triangle>) {
+    let (mut below, mut above) = (Vec::new(), Vec::new());
+    for t in triangles {
+        let d = t.map(|v| v.dot(axis) - offset);
+        let (on_or_below, on_or_above) = (d.iter().all(|&x| x <= 0.0), d.iter().all(|&x| x >= 0.0));
+        if on_or_below || on_or_above {
+            // A triangle in the plane bounds both sides.
+            if on_or_below {
+                below.push(*t);
+            }
+            if on_or_above {
+                above.push(*t);
+            }
+        } else {
+            fan(&polygon_side(t, &d, -1.0), &mut below);
+            fan(&polygon_side(t, &d, 1.0), &mut above);
+        }
+    }
+    (below, above)
+}
+
+/// The polygon of triangle `t` on the side where `sign · d ≥ 0`.
+fn polygon_side(t: &Triangle, d: &[f64; 3], sign: f64) -> Vec<Vector3<f64>> {
+    let mut polygon = Vec::with_capacity(4);
+    for i in 0..3 {
+        let j = (i + 1) % 3;
+        let (di, dj) = (sign * d[i], sign * d[j]);
+        if di >= 0.0 {
+            polygon.push(t[i]);
+        }
+        if (di > 0.0 && dj < 0.0) || (di < 0.0 && dj > 0.0) {
+            polygon.push(crossing(t[i], d[i], t[j], d[j]));
+        }
+    }
+    polygon
+}
+
+/// Where the edge a–b meets the plane, computed from the lexicographically smaller end so that
+/// both triangles sharing the edge get the same point, to the bit.
+fn crossing(a: Vector3<f64>, da: f64, b: Vector3<f64>, db: f64) -> Vector3<f64> {
+    let ((a, da), (b, db)) = if a.as_slice() <= b.as_slice() { ((a, da), (b, db)) } else { ((b, db), (a, da)) };
+    a + (b - a) * (da / (da - db))
+}
+
+fn fan(polygon: &[Vector3<f64>], out: &mut Vec<Triangle>) {
+    for k in 1..polygon.len().saturating_sub(1) {
+        out.push([polygon[0], polygon[k], polygon[k + 1]]);
+    }
+}
+
+fn triangle_area([a, b, c]: &Triangle) -> f64 {
+    (b - a).cross(&(c - a)).norm() / 2.0
+}
+
+/// A point on the faces, area-weighted.
+fn sample(faces: &[Triangle], area: f64, rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    let mut pick = rng.random_range(0.0..area);
+    let [a, b, c] = faces
+        .iter()
+        .find(|f| {
+            pick -= triangle_area(f);
+            pick <= 0.0
+        })
+        .unwrap_or(&faces[faces.len() - 1]);
+    let (mut u, mut v): (f64, f64) = (rng.random(), rng.random());
+    if u + v > 1.0 {
+        (u, v) = (1.0 - u, 1.0 - v);
+    }
+    a + (b - a) * u + (c - a) * v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::demo::shapes;
+    use crate::geometry::surface_error::surface_error;
+
+    #[test]
+    fn a_convex_mesh_is_one_exact_part() {
+        let cube = shapes::box_mesh(0.04, 0.05, 0.06);
+        let parts = decompose(&cube, &CutsParams::default()).unwrap();
+        assert_eq!(parts.len(), 1);
+        let error = surface_error(&cube, &parts);
+        assert!(error.excess.max_mm < 1e-6 && error.missing.max_mm < 1e-6, "{error:?}");
+    }
+
+    #[test]
+    fn a_mug_is_cut_until_its_parts_hug_it_and_none_misses_surface() {
+        let mug = shapes::mug(0.04, 0.1, 0.004);
+        let whole = surface_error(&mug, std::slice::from_ref(&mug.vertices));
+        let parts = decompose(&mug, &CutsParams::default()).unwrap();
+        let error = surface_error(&mug, &parts);
+        assert!(whole.excess.p95_mm > 10.0, "the mug's hull fills its cavity: {whole:?}");
+        assert!(error.excess.p95_mm < 1.5 && parts.len() <= 64, "{} parts, {error:?}", parts.len());
+        assert!(error.missing.max_mm < 1e-6, "every part holds the solid it was cut from: {error:?}");
+    }
+
+    #[test]
+    fn the_part_budget_holds_and_the_parts_repeat_exactly() {
+        let mug = shapes::mug(0.04, 0.1, 0.004);
+        let params = CutsParams { tolerance_mm: 0.01, max_hulls: 12 };
+        let parts = decompose(&mug, &params).unwrap();
+        assert_eq!(parts.len(), 12);
+        assert_eq!(parts, decompose(&mug, &params).unwrap());
+    }
+
+    #[test]
+    fn a_mesh_wound_inwards_is_cut_as_its_outward_twin() {
+        let mug = shapes::mug(0.04, 0.1, 0.004);
+        let inwards = TriMesh { triangles: mug.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect(), ..mug.clone() };
+        // Summed in another order, the principal axes differ in their last bits, and so may the cuts.
+        let (out, inw) = [&mug, &inwards].map(|m| decompose(m, &CutsParams::default()).unwrap()).into();
+        let (out_error, in_error) = (surface_error(&mug, &out), surface_error(&mug, &inw));
+        assert!(inw.len() > 1 && (in_error.excess.p95_mm - out_error.excess.p95_mm).abs() < 0.3, "{in_error:?} against {out_error:?}");
+    }
+}
