@@ -151,7 +151,7 @@ fn distance_to_parts(parts: &[Part], p: &Vector3<f64>) -> f64 {
 }
 
 /// `n` points on the triangles, area-weighted, each with its triangle's tag.
-fn sample_triangles(faces: &[(usize, [Vector3<f64>; 3])], n: usize, rng: &mut ChaCha8Rng) -> Vec<(usize, Vector3<f64>)> {
+pub(crate) fn sample_triangles(faces: &[(usize, [Vector3<f64>; 3])], n: usize, rng: &mut ChaCha8Rng) -> Vec<(usize, Vector3<f64>)> {
     let mut cumulative = Vec::with_capacity(faces.len());
     let mut total = 0.0;
     for (_, [a, b, c]) in faces {

@@ -18,11 +18,12 @@ use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use parry3d_f64::math::Vector as PVector;
 use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::TriMeshFlags;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::mesh::TriMesh;
+use crate::geometry::surface_error::sample_triangles;
 use crate::geometry::winding::WindingNumber;
 
 /// Keys left out take their defaults.
@@ -107,15 +108,14 @@ impl Judge {
         points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
         points.dedup();
         let hull = TriMesh::convex_hull(&points);
-        let faces: Vec<Triangle> = hull.triangles.iter().map(|t| t.map(|i| Vector3::from(hull.vertices[i as usize]))).collect();
-        let area: f64 = faces.iter().map(triangle_area).sum();
+        let faces: Vec<(usize, Triangle)> = hull.triangles.iter().map(|t| (0, t.map(|i| Vector3::from(hull.vertices[i as usize])))).collect();
+        let area: f64 = faces.iter().map(|(_, f)| triangle_area(f)).sum();
         // A flat piece (a cut along a face of the mesh) makes no solid part.
-        let volume = faces.iter().map(|[a, b, c]| a.dot(&b.cross(c))).sum::<f64>() / 6.0;
+        let volume = faces.iter().map(|(_, [a, b, c])| a.dot(&b.cross(c))).sum::<f64>() / 6.0;
         if faces.len() < 4 || volume.abs() < MIN_PART_VOLUME {
             return None;
         }
-        let points: Vec<Vector3<f64>> = (0..SAMPLES_PER_PART).map(|_| sample(&faces, area, &mut self.rng)).collect();
-        let mut excess: Vec<f64> = points.iter().map(|p| self.excess_at(p)).collect();
+        let mut excess: Vec<f64> = sample_triangles(&faces, SAMPLES_PER_PART, &mut self.rng).iter().map(|(_, p)| self.excess_at(p)).collect();
         excess.sort_by(f64::total_cmp);
         let p95 = excess[(0.95 * excess.len() as f64).ceil() as usize - 1];
         Some(Piece { triangles, hull: hull.vertices, excess: p95, area })
@@ -242,23 +242,6 @@ fn fan(polygon: &[Vector3<f64>], out: &mut Vec<Triangle>) {
 
 fn triangle_area([a, b, c]: &Triangle) -> f64 {
     (b - a).cross(&(c - a)).norm() / 2.0
-}
-
-/// A point on the faces, area-weighted.
-fn sample(faces: &[Triangle], area: f64, rng: &mut ChaCha8Rng) -> Vector3<f64> {
-    let mut pick = rng.random_range(0.0..area);
-    let [a, b, c] = faces
-        .iter()
-        .find(|f| {
-            pick -= triangle_area(f);
-            pick <= 0.0
-        })
-        .unwrap_or(&faces[faces.len() - 1]);
-    let (mut u, mut v): (f64, f64) = (rng.random(), rng.random());
-    if u + v > 1.0 {
-        (u, v) = (1.0 - u, 1.0 - v);
-    }
-    a + (b - a) * u + (c - a) * v
 }
 
 #[cfg(test)]
