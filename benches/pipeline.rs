@@ -1,6 +1,6 @@
 //! `cargo bench --bench pipeline`: the batch pipeline on the ACRONYM dev set (../shared/acronym
-//! or $MJGRASP_ACRONYM; about 8 minutes on 2 cores with `-- --decomposition vhacd`, an hour with
-//! the default `auto`, whose CoACD runs are the cold run's cost). Prints, for the 11 dev objects ×
+//! or $MJGRASP_ACRONYM; about 8 minutes on 2 cores with the default plane cuts, an hour with
+//! `-- --decomposition auto`, whose CoACD runs are the cold run's cost). Prints, for the 11 dev objects ×
 //! 100 grasps of `acronym` on 2 threads with an empty and a warm hull cache: wall time, CPU time
 //! and utilisation, the cold/warm CPU ratio and the decomposition's share of the cold run's CPU; whether the records are byte-identical across 1 and 2 threads, cold and warm;
 //! the schedule model for 64 workers (pipeline and the old per-object schedule); `prepare`'s wall

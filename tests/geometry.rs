@@ -209,7 +209,7 @@ fn auto_keeps_vhacd_parts_within_the_error_target_and_takes_coacd_for_the_others
 }
 
 #[test]
-fn plane_cuts_hug_the_bowl_closer_than_v_hacd_and_miss_none_of_it() {
+fn the_default_plane_cuts_hug_the_bowl_closer_than_v_hacd_and_miss_none_of_it() {
     let dir = tempfile::tempdir().unwrap();
     let dataset = demo_dataset(dir.path(), 2);
     let bowl = dataset.join("grasps/Bowl_demo_bowl_1.0.h5");
@@ -219,7 +219,7 @@ fn plane_cuts_hug_the_bowl_closer_than_v_hacd_and_miss_none_of_it() {
         (summary["decomposition"].clone(), summary["objects"][0]["geometry"].clone())
     };
     let (_, vhacd) = geometry("vhacd", &["--decomposition", "vhacd"]);
-    let (settings, cuts) = geometry("cuts", &["--decomposition", "cuts", "--max-hulls", "40"]);
+    let (settings, cuts) = geometry("cuts", &["--max-hulls", "40"]);
     assert_eq!((settings["backend"].as_str(), settings["tolerance_mm"].as_f64(), settings["max_hulls"].as_u64()), (Some("cuts"), Some(1.0), Some(40)));
     let error = |g: &serde_json::Value, way: &str, at: &str| g["surface_error"][way][at].as_f64().unwrap();
     assert!(error(&cuts, "excess", "p95_mm") < error(&vhacd, "excess", "p95_mm"), "cuts {cuts}, V-HACD {vhacd}");

@@ -218,7 +218,7 @@ def evaluate(
         density: kg/m³ of an object given as a bare mesh.
         decomposition: e.g. ``{"backend": "coacd", "threshold": 0.05, …}`` (``summary()["decomposition"]``
             shows every key; an unknown key or a value out of range is a ``ValueError``); default
-            ``auto``: V-HACD, and CoACD where V-HACD's parts stick out more than 3 mm.
+            ``cuts``: plane cuts until every part sticks out at most 1 mm, at most 64 parts.
         cache: the hull cache folder (default ``$MJGRASP_CACHE`` or ``~/.cache/mjgrasp``).
         force_gripper: evaluate grasps made for another gripper with ``gripper`` anyway.
         out: keep the run's files here (``grasps.jsonl``, ``summary.json``, ``timings.jsonl``); an

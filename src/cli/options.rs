@@ -261,9 +261,9 @@ pub enum Backend {
 /// Where an object's collision parts come from (recorded in the summary and run.json).
 #[derive(clap::Args)]
 pub struct DecompositionArgs {
-    /// The decomposition backend [default: auto].
-    #[arg(long, value_enum, default_value = "auto")]
-    pub decomposition: Backend,
+    /// The decomposition backend [default: cuts].
+    #[arg(long, value_enum)]
+    pub decomposition: Option<Backend>,
     /// Use the parts in DIR/<object>/ (as `mjgrasp hulls` writes them, or OBJ files of another
     /// tool) instead of decomposing.
     #[arg(long, value_name = "DIR")]
@@ -323,15 +323,16 @@ impl DecompositionArgs {
         let vhacd_given = self.vhacd_resolution.is_some() || self.vhacd_concavity.is_some();
         let cuts_given = self.cuts_tolerance_mm.is_some();
         if let Some(dir) = &self.hulls {
-            if coacd_given || vhacd_given || cuts_given || self.max_hulls.is_some() || self.excess_target_mm.is_some() || self.decomposition != Backend::Auto {
+            if coacd_given || vhacd_given || cuts_given || self.max_hulls.is_some() || self.excess_target_mm.is_some() || self.decomposition.is_some() {
                 return Err("--hulls uses given parts: it takes no decomposition options".into());
             }
             return Ok(DecompositionParams::Given { dir: dir.clone() });
         }
-        if self.excess_target_mm.is_some() && self.decomposition != Backend::Auto {
+        let backend = self.decomposition.unwrap_or(Backend::Cuts);
+        if self.excess_target_mm.is_some() && backend != Backend::Auto {
             return Err("--excess-target-mm needs --decomposition auto".into());
         }
-        match self.decomposition {
+        match backend {
             Backend::Vhacd | Backend::Cuts if coacd_given => Err("--coacd-* options need --decomposition coacd or auto".into()),
             Backend::Coacd | Backend::Cuts if vhacd_given => Err("--vhacd-* options need --decomposition vhacd or auto".into()),
             Backend::Vhacd | Backend::Coacd | Backend::Auto if cuts_given => Err("--cuts-* options need --decomposition cuts".into()),
@@ -556,13 +557,14 @@ mod tests {
     #[test]
     fn every_coacd_flag_reaches_its_setting_and_is_refused_without_coacd() {
         let flags = ["--coacd-mcts-iterations", "9", "--coacd-mcts-nodes", "7", "--coacd-mcts-depth", "2", "--coacd-resolution", "500"];
-        let Ok(DecompositionParams::Auto(auto)) = params(&flags) else { panic!("auto expected") };
+        let Ok(DecompositionParams::Auto(auto)) = params(&[&["--decomposition", "auto"], &flags[..]].concat()) else { panic!("auto expected") };
         let expected = CoacdParams { mcts_iterations: 9, mcts_nodes: 7, mcts_max_depth: 2, sample_resolution: 500, ..CoacdParams::default() };
         assert_eq!(auto.coacd, expected);
-        for backend in ["vhacd", "cuts"] {
+        // The default backend (cuts) refuses them as a named one does.
+        for backend in [&["--decomposition", "vhacd"][..], &["--decomposition", "cuts"], &[]] {
             for pair in flags.chunks(2) {
-                let refused = params(&[&["--decomposition", backend], pair].concat());
-                assert_eq!(refused, Err("--coacd-* options need --decomposition coacd or auto".into()), "{backend} {pair:?}");
+                let refused = params(&[backend, pair].concat());
+                assert_eq!(refused, Err("--coacd-* options need --decomposition coacd or auto".into()), "{backend:?} {pair:?}");
             }
         }
     }
@@ -571,6 +573,11 @@ mod tests {
     fn the_cuts_flags_reach_their_backend_and_no_other() {
         let cuts = params(&["--decomposition", "cuts", "--cuts-tolerance-mm", "2", "--max-hulls", "40"]);
         assert_eq!(cuts, Ok(DecompositionParams::Cuts(CutsParams { tolerance_mm: 2.0, max_hulls: 40 })));
+        assert_eq!(
+            params(&["--cuts-tolerance-mm", "2"]),
+            Ok(DecompositionParams::Cuts(CutsParams { tolerance_mm: 2.0, ..CutsParams::default() })),
+            "cuts is the default"
+        );
         for backend in ["vhacd", "coacd", "auto"] {
             assert_eq!(
                 params(&["--decomposition", backend, "--cuts-tolerance-mm", "2"]),

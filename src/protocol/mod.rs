@@ -286,7 +286,7 @@ fn grasp_physics() -> Physics {
 fn acronym() -> Protocol {
     Protocol {
         name: "acronym".into(),
-        version: 5,
+        version: 6,
         description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
@@ -295,16 +295,19 @@ fn acronym() -> Protocol {
         // contacts that stiffen as they press in (impedance 0.85 at first touch, 0.99 from 1 mm),
         // as a rubber pad does (Hertz: stiffness ∝ √depth). Shakes at 3 Hz agree as well as at
         // 2 Hz in two thirds of the steps. v5 caps the object's parts at 32 vertices: the same
-        // agreement on 150 objects (validation 0.812, v4 0.814) at 0.85× the CPU per grasp
-        // (docs/protocol.md).
+        // agreement on 150 objects (validation 0.812, v4 0.814) at 0.85× the CPU per grasp.
+        // v6, on the plane cuts' parts: pyramidal cones drop the wide grasps FleX drops, and
+        // a 10 N grip keeps the narrow ones it keeps, so false positives and negatives come
+        // out at equal rates (docs/protocol.md).
         physics: Physics {
+            cone: Cone::Pyramidal,
             finger_damping: 200.0,
             finger_drive: FingerDrive::Motor,
             solimp: [0.85, 0.99, 0.001],
             max_hull_vertices: Some(32),
             ..grasp_physics()
         },
-        grip_force: 20.0,
+        grip_force: 10.0,
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
         stages: vec![

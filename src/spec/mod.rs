@@ -76,7 +76,7 @@ pub struct RunSpec {
 }
 
 impl RunSpec {
-    /// A run into `out` with every default: the `lift` protocol, `auto` decomposition in this
+    /// A run into `out` with every default: the `lift` protocol, plane cuts' decomposition in this
     /// process, all cores, seed 0, every grasp.
     pub fn new(out: impl Into<PathBuf>) -> RunSpec {
         RunSpec {

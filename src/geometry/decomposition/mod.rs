@@ -61,12 +61,11 @@ impl Default for AutoParams {
 }
 
 impl Default for DecompositionParams {
-    /// `auto`: on every dev grasp (`acronym`), V-HACD alone agreed with FleX at 0.834 pooled,
-    /// CoACD alone at 0.835 (0.828 at threshold 0.1), and auto at 0.844 — bowls 0.709 → 0.824 —
-    /// with CoACD's cost (~100 s and twice the parts) paid only where V-HACD's parts stick out
-    /// (4 of 11 dev objects; docs/geometry.md).
+    /// Plane cuts: on the 150 calibration objects their parts stick out less than `auto`'s
+    /// (excess p95 1.23 mm on average against 1.87) at 2 s per object where `auto`'s CoACD takes
+    /// minutes, and `acronym` v6 is calibrated on them (docs/geometry.md, docs/protocol.md).
     fn default() -> Self {
-        DecompositionParams::Auto(AutoParams::default())
+        DecompositionParams::Cuts(CutsParams::default())
     }
 }
 
