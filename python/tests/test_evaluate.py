@@ -195,7 +195,7 @@ BAD_USE = {
         ValueError, r"graspgen grasps do not say which gripper they were made for: pass gripper=…", "graspgen grasps do not say which gripper they were made for: pass --gripper"),
     "an out-of-range decomposition": (
         lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", decomposition={"backend": "auto", "target_excess_p95_mm": -1}),
-        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--excess-target-mm=-1"],
+        lambda d, b: ["eval", d / "grasps/Box_demo_box_1.0.h5", "--decomposition", "auto", "--excess-target-mm=-1"],
         ValueError, r'decomposition\["target_excess_p95_mm"\]=-1: must be a positive number of mm', "--excess-target-mm -1: must be a positive number of mm"),
     "a misspelt decomposition setting": (
         lambda d, b: mjgrasp.evaluate(d / "grasps/Box_demo_box_1.0.h5", decomposition={"backend": "vhacd", "resolutoin": 64}),
