@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
+use nalgebra::Vector3;
 
 /// An indexed triangle mesh in metres.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,6 +71,13 @@ impl TriMesh {
 
     pub fn is_watertight(&self) -> bool {
         self.open_edges() == 0
+    }
+
+    /// Enclosed volume by signed tetrahedra, m³: negative when the triangles face inwards, about
+    /// 0 when the mesh is flat.
+    pub fn signed_volume(&self) -> f64 {
+        let v = |i: u32| Vector3::from(self.vertices[i as usize]);
+        self.triangles.iter().map(|&[a, b, c]| v(a).dot(&v(b).cross(&v(c)))).sum::<f64>() / 6.0
     }
 
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {

@@ -93,7 +93,7 @@ impl Judge {
     fn new(mesh: &TriMesh) -> Result<Judge> {
         let vertices = mesh.vertices.iter().map(|v| PVector::new(v[0], v[1], v[2])).collect();
         // Pseudo-normals need outward triangles: a mesh wound inwards has a negative volume.
-        let inwards = signed_volume(mesh) < 0.0;
+        let inwards = mesh.signed_volume() < 0.0;
         let triangles = mesh.triangles.iter().map(|&[a, b, c]| if inwards { [a, c, b] } else { [a, b, c] }).collect();
         let flags = TriMeshFlags::ORIENTED | TriMeshFlags::MERGE_DUPLICATE_VERTICES;
         let Ok(surface) = parry3d_f64::shape::TriMesh::with_flags(vertices, triangles, flags) else {
@@ -111,8 +111,7 @@ impl Judge {
         let faces: Vec<(usize, Triangle)> = hull.triangles.iter().map(|t| (0, t.map(|i| Vector3::from(hull.vertices[i as usize])))).collect();
         let area: f64 = faces.iter().map(|(_, f)| triangle_area(f)).sum();
         // A flat piece (a cut along a face of the mesh) makes no solid part.
-        let volume = faces.iter().map(|(_, [a, b, c])| a.dot(&b.cross(c))).sum::<f64>() / 6.0;
-        if faces.len() < 4 || volume.abs() < MIN_PART_VOLUME {
+        if faces.len() < 4 || hull.signed_volume().abs() < MIN_PART_VOLUME {
             return None;
         }
         let mut excess: Vec<f64> = sample_triangles(&faces, SAMPLES_PER_PART, &mut self.rng).iter().map(|(_, p)| self.excess_at(p)).collect();
@@ -130,11 +129,6 @@ impl Judge {
         };
         if inside { 0.0 } else { (point - projection.point).length() }
     }
-}
-
-fn signed_volume(mesh: &TriMesh) -> f64 {
-    let v = |i: u32| Vector3::from(mesh.vertices[i as usize]);
-    mesh.triangles.iter().map(|&[a, b, c]| v(a).dot(&v(b).cross(&v(c)))).sum::<f64>() / 6.0
 }
 
 /// The parts of `mesh`, each a point list whose convex hull is the part.
