@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use common::{demo_dataset, mjgrasp, read_jsonl, stderr};
+use common::{acronym_root, demo_dataset, mjgrasp, read_jsonl, stderr};
 
 fn eval(dataset: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
     eval_ending(dataset, out, extra, 0)
@@ -225,6 +225,23 @@ fn the_default_plane_cuts_hug_the_bowl_closer_than_v_hacd_and_miss_none_of_it() 
     assert!(error(&cuts, "excess", "p95_mm") < error(&vhacd, "excess", "p95_mm"), "cuts {cuts}, V-HACD {vhacd}");
     assert!(error(&cuts, "missing", "max_mm") < 1e-6, "{cuts}");
     assert!(cuts["hull_count"].as_u64().unwrap() <= 40, "{cuts}");
+}
+
+#[test]
+fn the_cuts_of_a_real_bowl_on_half_their_budget_miss_none_of_it() {
+    let Some(root) = acronym_root() else {
+        eprintln!("skipped: no ACRONYM dev set (set MJGRASP_ACRONYM)");
+        return;
+    };
+    // 0.6's cuts missed up to 8.8 mm of this bowl at 32 parts: the hull of a thin curved piece dropped points.
+    let name = "Bowl_38af522494d535151f6a5b0146bf3030_0.006110386860678404";
+    let dir = tempfile::tempdir().unwrap();
+    let (bowl, cache, out) = (root.join(format!("grasps/{name}.h5")), dir.path().join("cache"), dir.path().join("parts"));
+    let run = mjgrasp(&["hulls", "--max-hulls", "32", "--cache", cache.to_str().unwrap(), "--out", out.to_str().unwrap(), bowl.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let index: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join(name).join("hulls.json")).unwrap()).unwrap();
+    assert_eq!(index["parts"].as_array().unwrap().len(), 32, "{index}");
+    assert!(index["error"]["missing"]["max_mm"].as_f64().unwrap() < 1e-6, "{}", index["error"]);
 }
 
 /// The decomposition workers of a process, by their command line.

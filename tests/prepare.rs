@@ -199,13 +199,14 @@ fn a_process_waits_for_another_decomposing_the_same_entry_and_takes_over_from_a_
     // Waiting: the second process reads what the first computed.
     let cache = dir.path().join("cache");
     let owner = prepare_bowl_with_coacd(&dataset, &cache).spawn().unwrap();
-    wait_for_lock(&cache, owner.id());
+    let owner_pid = owner.id();
+    wait_for_lock(&cache, owner_pid);
     let waiter = prepare_bowl_with_coacd(&dataset, &cache).output().unwrap();
     let owner = owner.wait_with_output().unwrap();
     assert!(owner.status.success() && waiter.status.success(), "{}", String::from_utf8_lossy(&waiter.stderr));
     assert!(String::from_utf8_lossy(&owner.stdout).contains(" computed\n"));
     assert!(
-        String::from_utf8_lossy(&waiter.stderr).contains("is decomposing it into the cache; waiting for it"),
+        String::from_utf8_lossy(&waiter.stderr).contains(&format!("process {owner_pid} is decomposing it into the cache; waiting for it")),
         "{}",
         String::from_utf8_lossy(&waiter.stderr)
     );

@@ -73,7 +73,13 @@ impl HullCache {
         // SAFETY: flock on a descriptor this function owns; the lock goes with the descriptor.
         if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
             let owner = std::fs::read_to_string(&path).unwrap_or_default();
-            eprintln!("mjgrasp: {what}: process {} is decomposing it into the cache; waiting for it ({})", owner.trim(), path.display());
+            // The holder writes its pid just after locking; it may be this very process.
+            let holder = match owner.trim() {
+                "" => "another worker".to_string(),
+                pid if pid == std::process::id().to_string() => "another worker of this process".to_string(),
+                pid => format!("process {pid}"),
+            };
+            eprintln!("mjgrasp: {what}: {holder} is decomposing it into the cache; waiting for it ({})", path.display());
             // SAFETY: as above, now blocking until the holder finishes or dies.
             if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
                 return None;

@@ -5,13 +5,16 @@
 //! Why it covers the object: a piece is the surface inside a convex cell (the cuts that made it),
 //! and the object's solid inside that cell is bounded by that surface and by the cut faces, whose
 //! rims are the clipped triangles' new edges. The hull of the piece's points holds that boundary,
-//! so it holds the solid: no part ever misses surface, and the parts only add excess.
+//! so it holds the solid (a hull that drops points is refused): no part ever misses surface, and
+//! the parts only add excess.
 //!
 //! Each step cuts the part that sticks out most (its excess p95 — measured as the surface error
 //! measures it — times its hull's area), choosing among planes across the piece's principal and
-//! coordinate axes the one whose halves stick out least. It is CoACD's idea (Wei et al. 2022)
-//! without its tree search and remeshing, so it costs seconds where CoACD takes minutes; its
-//! error and agreement against CoACD's are in docs/geometry.md.
+//! coordinate axes the one whose halves stick out least. Touching pieces that one part fits
+//! within the tolerance are then merged, and the parts freed go to the pieces still above it:
+//! fewer parts within the same tolerance, so cheaper MuJoCo steps. It is CoACD's idea (Wei et
+//! al. 2022) without its tree search and remeshing, so it costs seconds where CoACD takes
+//! minutes; its error and agreement against CoACD's are in docs/geometry.md.
 
 use anyhow::{Result, bail};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -60,6 +63,12 @@ const CUT_FRACTIONS: [f64; 3] = [0.3, 0.5, 0.7];
 const SEED: u64 = 0x6375_7473;
 /// Smaller pieces are slivers of a cut along a face, not parts: 1 mm³.
 const MIN_PART_VOLUME: f64 = 1e-9;
+/// Rounds of cutting and merging; each after the first re-spends what the merges freed.
+const MERGE_ROUNDS: usize = 4;
+/// Parts' boxes this close count as touching, m.
+const TOUCH_GAP: f64 = 1e-4;
+/// How far outside a part's hull a point of its piece may lie, m.
+const HOLD_SLACK: f64 = 1e-9;
 
 type Triangle = [Vector3<f64>; 3];
 
@@ -114,6 +123,10 @@ impl Judge {
         if faces.len() < 4 || hull.signed_volume().abs() < MIN_PART_VOLUME {
             return None;
         }
+        // Nearly coplanar points can lead the hull to drop some, and its part would miss surface.
+        if !holds(&hull, &points) {
+            return None;
+        }
         let mut excess: Vec<f64> = sample_triangles(&faces, SAMPLES_PER_PART, &mut self.rng).iter().map(|(_, p)| self.excess_at(p)).collect();
         excess.sort_by(f64::total_cmp);
         let p95 = excess[(0.95 * excess.len() as f64).ceil() as usize - 1];
@@ -137,20 +150,107 @@ pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]
     let triangles: Vec<Triangle> = mesh.triangles.iter().map(|t| t.map(|i| Vector3::from(mesh.vertices[i as usize]))).collect();
     let Some(whole) = judge.piece(triangles) else { bail!("the mesh has no solid hull") };
     let tolerance = params.tolerance_mm * 1e-3;
+    let mut pieces = vec![whole];
+    // Cutting leaves neighbours that one part would fit as well; merging them frees budget for
+    // the pieces still above tolerance, until no merge frees any.
+    for _ in 0..MERGE_ROUNDS {
+        pieces = cut(pieces, &mut judge, tolerance, params.max_hulls as usize);
+        let count = pieces.len();
+        pieces = merge(pieces, &mut judge, tolerance);
+        if pieces.len() == count || pieces.iter().all(|p| p.excess <= tolerance) {
+            break;
+        }
+    }
+    Ok(pieces.into_iter().map(|p| p.hull).collect())
+}
+
+/// Cuts the piece that sticks out most, again and again, until every piece is within
+/// `tolerance` or there are `budget` pieces.
+fn cut(mut pending: Vec<Piece>, judge: &mut Judge, tolerance: f64, budget: usize) -> Vec<Piece> {
     let mut done = Vec::new();
-    let mut pending = vec![whole];
     while let Some(worst) = pending.iter().enumerate().max_by(|a, b| a.1.badness().total_cmp(&b.1.badness())).map(|(k, _)| k) {
         let piece = pending.swap_remove(worst);
-        if piece.excess <= tolerance || done.len() + pending.len() + 2 > params.max_hulls as usize {
+        if piece.excess <= tolerance || done.len() + pending.len() + 2 > budget {
             done.push(piece);
             continue;
         }
-        match best_cut(&piece, &mut judge) {
+        match best_cut(&piece, judge) {
             Some(halves) => pending.extend(halves),
             None => done.push(piece),
         }
     }
-    Ok(done.into_iter().map(|p| p.hull).collect())
+    done
+}
+
+/// Joins pairs of touching pieces whose joint part is within `tolerance`, the closest-fitting
+/// pair first, until no pair is.
+fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: f64) -> Vec<Piece> {
+    let mut live: Vec<Option<(Piece, Bounds)>> = pieces
+        .into_iter()
+        .map(|p| {
+            let b = Bounds::of(&p.hull);
+            Some((p, b))
+        })
+        .collect();
+    // Joint parts of touching pairs within tolerance, by index; a pair that fails stays failed.
+    let mut joints: Vec<(usize, usize, Piece)> = Vec::new();
+    for j in 0..live.len() {
+        joints.extend(joints_with(&live, j, judge, tolerance));
+    }
+    while let Some(best) = joints.iter().enumerate().min_by(|a, b| a.1.2.excess.total_cmp(&b.1.2.excess)).map(|(k, _)| k) {
+        let (i, j, joint) = joints.swap_remove(best);
+        live[i] = None;
+        live[j] = None;
+        joints.retain(|&(a, b, _)| a != i && a != j && b != i && b != j);
+        let bounds = Bounds::of(&joint.hull);
+        live.push(Some((joint, bounds)));
+        joints.extend(joints_with(&live, live.len() - 1, judge, tolerance));
+    }
+    live.into_iter().flatten().map(|(p, _)| p).collect()
+}
+
+/// The joint parts within tolerance of piece `j` with each live piece before it that it touches.
+fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, tolerance: f64) -> Vec<(usize, usize, Piece)> {
+    let Some((b, b_bounds)) = &live[j] else { return Vec::new() };
+    let mut joints = Vec::new();
+    for (i, entry) in live[..j].iter().enumerate() {
+        let Some((a, a_bounds)) = entry else { continue };
+        if !a_bounds.touches(b_bounds) {
+            continue;
+        }
+        let triangles = a.triangles.iter().chain(&b.triangles).copied().collect();
+        if let Some(joint) = judge.piece(triangles).filter(|p| p.excess <= tolerance) {
+            joints.push((i, j, joint));
+        }
+    }
+    joints
+}
+
+/// Whether every point lies inside the hull, to `HOLD_SLACK` (a face without area bounds nothing).
+fn holds(hull: &TriMesh, points: &[[f64; 3]]) -> bool {
+    hull.triangles.iter().all(|t| {
+        let [a, b, c] = t.map(|i| Vector3::from(hull.vertices[i as usize]));
+        let Some(normal) = (b - a).cross(&(c - a)).try_normalize(f64::MIN_POSITIVE) else { return true };
+        points.iter().all(|&p| normal.dot(&(Vector3::from(p) - a)) <= HOLD_SLACK)
+    })
+}
+
+/// A part's axis-aligned bounding box, m.
+struct Bounds {
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+}
+
+impl Bounds {
+    fn of(points: &[[f64; 3]]) -> Bounds {
+        let start = Bounds { lo: Vector3::repeat(f64::INFINITY), hi: Vector3::repeat(f64::NEG_INFINITY) };
+        points.iter().map(|&p| Vector3::from(p)).fold(start, |b, p| Bounds { lo: b.lo.inf(&p), hi: b.hi.sup(&p) })
+    }
+
+    /// Overlapping or apart by at most `TOUCH_GAP`: pieces of one cut share its plane.
+    fn touches(&self, other: &Bounds) -> bool {
+        (0..3).all(|k| self.lo[k] <= other.hi[k] + TOUCH_GAP && other.lo[k] <= self.hi[k] + TOUCH_GAP)
+    }
 }
 
 /// The two pieces of the candidate cut whose parts stick out least in all (excess × area).
@@ -265,11 +365,34 @@ mod tests {
     }
 
     #[test]
+    fn pieces_that_one_part_fits_as_well_are_merged_into_it() {
+        let cube = shapes::box_mesh(0.04, 0.05, 0.06);
+        let mut judge = Judge::new(&cube).unwrap();
+        let triangles: Vec<Triangle> = cube.triangles.iter().map(|t| t.map(|i| Vector3::from(cube.vertices[i as usize]))).collect();
+        let (below, above) = clip(&triangles, &Vector3::x(), 0.0);
+        let (left, right) = clip(&above, &Vector3::y(), 0.0);
+        let pieces = [below, left, right].map(|t| judge.piece(t).unwrap()).into();
+        let merged = merge(pieces, &mut judge, 1e-3);
+        assert_eq!(merged.len(), 1);
+        assert!(merged[0].excess < 1e-9 && holds(&TriMesh::convex_hull(&merged[0].hull), &cube.vertices));
+    }
+
+    #[test]
+    fn a_hull_holds_its_points_and_nothing_beyond_them() {
+        let cube = shapes::box_mesh(0.04, 0.05, 0.06);
+        let hull = TriMesh::convex_hull(&cube.vertices);
+        assert!(holds(&hull, &cube.vertices));
+        let beyond = [cube.vertices[0][0] * 1.05, cube.vertices[0][1], cube.vertices[0][2]];
+        assert!(!holds(&hull, &[beyond]));
+    }
+
+    #[test]
     fn the_part_budget_holds_and_the_parts_repeat_exactly() {
         let mug = shapes::mug(0.04, 0.1, 0.004);
         let params = CutsParams { tolerance_mm: 0.01, max_hulls: 12 };
         let parts = decompose(&mug, &params).unwrap();
         assert_eq!(parts.len(), 12);
+        assert!(surface_error(&mug, &parts).missing.max_mm < 1e-6, "a tight budget leaves excess, never missing surface");
         assert_eq!(parts, decompose(&mug, &params).unwrap());
     }
 

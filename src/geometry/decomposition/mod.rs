@@ -394,7 +394,13 @@ pub fn check_parts(hulls: &[Vec<[f64; 3]>]) -> Result<(), String> {
 }
 
 fn cache_key(mesh: &TriMesh, params: &DecompositionParams) -> String {
-    mesh.digest(b"mjgrasp-hulls-v3", &serde_json::to_vec(params).expect("params serialise"))
+    // A backend whose parts change for the same settings gets a new tag: the cuts' second
+    // revision (0.7) merges parts and rejects hulls that drop points.
+    let tag: &[u8] = match params {
+        DecompositionParams::Cuts(_) => b"mjgrasp-hulls-v3-cuts2",
+        _ => b"mjgrasp-hulls-v3",
+    };
+    mesh.digest(tag, &serde_json::to_vec(params).expect("params serialise"))
 }
 
 pub fn hull_volume(points: &[[f64; 3]]) -> f64 {
