@@ -55,6 +55,17 @@ fn a_mesh_only_object_with_graspgen_grasps_for_the_2f_140_evaluates_with_that_gr
     assert!(held_by_franka < 0.25, "the Franka frame held {:.0} %: the frame must matter", 100.0 * held_by_franka);
     eprintln!("2F-140 grasps on the canister: 2F-140 {:.0} %, Franka {:.0} %", 100.0 * held, 100.0 * held_by_franka);
 
+    // A protocol force outside a model's published range is run as given, warned about, and
+    // recorded beside the range (acronym closes with 10 N; the 2F-85 is rated 20–235 N).
+    let weak = dir.path().join("weak");
+    let args = ["--mesh", spec, "--grasps", yaml, "--format", "graspgen", "--gripper", "robotiq-2f-85", "--force-gripper", "--protocol", "acronym"];
+    let run = eval(&[&args[..], &["--sample", "1", "--out", weak.to_str().unwrap()]].concat());
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(stderr(&run).contains("closes with 10 N per finger, outside the robotiq-2f-85's published 20–235 N"), "{}", stderr(&run));
+    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(weak.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["gripper"]["force_range"], serde_json::json!([20.0, 235.0]));
+    assert_eq!(summary["protocol"]["grip_force"], 10.0);
+
     // A named convention of another gripper is refused too.
     let cgdf = eval(&["--mesh", spec, "--grasps", yaml, "--format", "graspgen", "--convention", "cgdf", "--out", dir.path().join("c").to_str().unwrap()]);
     assert!(stderr(&cgdf).contains("convention cgdf is for gripper robotiq-2f-85 but"), "{}", stderr(&cgdf));

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::batch::DEFAULT_STEP_BUDGET;
 use crate::geometry::decomposition::{AutoParams, CoacdParams, CutsParams, DecompositionParams, Preprocess, VhacdParams};
@@ -328,7 +328,8 @@ impl DecompositionArgs {
             }
             return Ok(DecompositionParams::Given { dir: dir.clone() });
         }
-        let backend = self.decomposition.unwrap_or(Backend::Cuts);
+        let default = || Backend::from_str(DecompositionParams::default().backend(), false).expect("the library's default backend is a CLI choice");
+        let backend = self.decomposition.unwrap_or_else(default);
         if self.excess_target_mm.is_some() && backend != Backend::Auto {
             return Err("--excess-target-mm needs --decomposition auto".into());
         }
@@ -552,6 +553,11 @@ mod tests {
 
     fn params(flags: &[&str]) -> Result<DecompositionParams, String> {
         Decomposition::try_parse_from(std::iter::once("mjgrasp").chain(flags.iter().copied())).unwrap().args.params()
+    }
+
+    #[test]
+    fn no_decomposition_flag_gives_the_library_default() {
+        assert_eq!(params(&[]), Ok(DecompositionParams::default()));
     }
 
     #[test]

@@ -72,13 +72,7 @@ impl HullCache {
         let mut file = OpenOptions::new().read(true).write(true).create(true).truncate(false).open(&path).ok()?;
         // SAFETY: flock on a descriptor this function owns; the lock goes with the descriptor.
         if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
-            let owner = std::fs::read_to_string(&path).unwrap_or_default();
-            // The holder writes its pid just after locking; it may be this very process.
-            let holder = match owner.trim() {
-                "" => "another worker".to_string(),
-                pid if pid == std::process::id().to_string() => "another worker of this process".to_string(),
-                pid => format!("process {pid}"),
-            };
+            let holder = holder(&std::fs::read_to_string(&path).unwrap_or_default(), std::process::id());
             eprintln!("mjgrasp: {what}: {holder} is decomposing it into the cache; waiting for it ({})", path.display());
             // SAFETY: as above, now blocking until the holder finishes or dies.
             if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) } != 0 {
@@ -105,6 +99,16 @@ impl HullCache {
     }
 }
 
+/// Who holds a lock, from the pid its lock file holds. The holder writes its pid just after it
+/// takes the lock, so the file may still be empty; and the holder may be this very process.
+fn holder(lock_file: &str, own_pid: u32) -> String {
+    match lock_file.trim() {
+        "" => "another worker".to_string(),
+        pid if pid == own_pid.to_string() => "another worker of this process".to_string(),
+        pid => format!("process {pid}"),
+    }
+}
+
 /// An entry's lock, held while it lives; closing the file (or the process ending) drops it.
 pub struct EntryLock {
     _file: std::fs::File,
@@ -119,6 +123,13 @@ fn write_entry(path: &Path, bytes: &[u8]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lock_is_said_to_be_held_by_its_process_or_by_a_worker_when_no_other_pid_is_written() {
+        assert_eq!(holder("4242\n", 7), "process 4242");
+        assert_eq!(holder("", 7), "another worker");
+        assert_eq!(holder("7", 7), "another worker of this process");
+    }
 
     #[test]
     fn entries_round_trip_under_a_two_digit_folder_and_leave_no_temporaries() {

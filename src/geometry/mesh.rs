@@ -81,15 +81,20 @@ impl TriMesh {
     }
 
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for v in &self.vertices {
-            for i in 0..3 {
-                lo[i] = lo[i].min(v[i]);
-                hi[i] = hi[i].max(v[i]);
-            }
-        }
-        (lo, hi)
+        bounds(&self.vertices)
+    }
+
+    /// Each face's outward unit normal n and offset d (inside where n·p ≤ d), for a convex mesh,
+    /// leaving out the faces whose doubled area is at most `min_doubled_area` (m²).
+    pub fn face_planes(&self, min_doubled_area: f64) -> Vec<(Vector3<f64>, f64)> {
+        self.triangles
+            .iter()
+            .filter_map(|t| {
+                let [a, b, c] = t.map(|i| Vector3::from(self.vertices[i as usize]));
+                let n = (b - a).cross(&(c - a));
+                (n.norm() > min_doubled_area).then(|| (n.normalize(), n.normalize().dot(&a)))
+            })
+            .collect()
     }
 
     /// The convex hull of `points` as a closed mesh; its vertices are some of the points.
@@ -133,4 +138,17 @@ impl TriMesh {
         }
         mesh
     }
+}
+
+/// The axis-aligned bounding box of `points`, as (lowest, highest) corner.
+pub fn bounds(points: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in points {
+        for i in 0..3 {
+            lo[i] = lo[i].min(v[i]);
+            hi[i] = hi[i].max(v[i]);
+        }
+    }
+    (lo, hi)
 }

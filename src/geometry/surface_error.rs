@@ -75,16 +75,11 @@ struct Part {
 
 impl Part {
     fn new(points: &[[f64; 3]]) -> Option<Part> {
-        let TriMesh { vertices, triangles } = TriMesh::convex_hull(points);
+        let hull = TriMesh::convex_hull(points);
+        // Faces below 1e-18 m² (doubled) have normals too noisy to measure a distance by.
+        let planes = hull.face_planes(1e-18);
+        let TriMesh { vertices, triangles } = hull;
         let vertices: Vec<Vector3<f64>> = vertices.into_iter().map(Vector3::from).collect();
-        let planes: Vec<(Vector3<f64>, f64)> = triangles
-            .iter()
-            .filter_map(|t| {
-                let [a, b, c] = t.map(|i| vertices[i as usize]);
-                let n = (b - a).cross(&(c - a));
-                (n.norm() > 1e-18).then(|| (n.normalize(), n.normalize().dot(&a)))
-            })
-            .collect();
         if planes.len() < 4 {
             return None;
         }

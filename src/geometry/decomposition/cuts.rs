@@ -25,7 +25,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::mesh::TriMesh;
+use crate::geometry::mesh::{self, TriMesh};
 use crate::geometry::surface_error::sample_triangles;
 use crate::geometry::winding::WindingNumber;
 
@@ -133,14 +133,15 @@ impl Judge {
         Some(Piece { triangles, hull: hull.vertices, excess: p95, area })
     }
 
+    /// How far `p` lies outside the solid, m (0 inside). The winding number decides inside where
+    /// the mesh has one; the projection, the costlier query, is made only for points outside it.
     fn excess_at(&self, p: &Vector3<f64>) -> f64 {
+        if self.winding.as_ref().is_some_and(|winding| winding.at(p) >= 0.5) {
+            return 0.0;
+        }
         let point = PVector::new(p.x, p.y, p.z);
         let projection = self.surface.project_local_point(point, false);
-        let inside = match &self.winding {
-            Some(winding) => winding.at(p) >= 0.5,
-            None => projection.is_inside,
-        };
-        if inside { 0.0 } else { (point - projection.point).length() }
+        if self.winding.is_none() && projection.is_inside { 0.0 } else { (point - projection.point).length() }
     }
 }
 
@@ -226,13 +227,13 @@ fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, to
     joints
 }
 
-/// Whether every point lies inside the hull, to `HOLD_SLACK` (a face without area bounds nothing).
+/// Whether every point lies inside the hull, to `HOLD_SLACK`. Every face with a normal counts,
+/// slivers too: where parry's hull of nearly coplanar points folds over and drops points, the
+/// slivers are the faces that show it (skipping those below 1e-18 m², as the surface error does,
+/// let parts through that miss 4–6 mm of two calibration objects).
 fn holds(hull: &TriMesh, points: &[[f64; 3]]) -> bool {
-    hull.triangles.iter().all(|t| {
-        let [a, b, c] = t.map(|i| Vector3::from(hull.vertices[i as usize]));
-        let Some(normal) = (b - a).cross(&(c - a)).try_normalize(f64::MIN_POSITIVE) else { return true };
-        points.iter().all(|&p| normal.dot(&(Vector3::from(p) - a)) <= HOLD_SLACK)
-    })
+    let planes = hull.face_planes(f64::MIN_POSITIVE);
+    points.iter().all(|&p| planes.iter().all(|(n, d)| n.dot(&Vector3::from(p)) - d <= HOLD_SLACK))
 }
 
 /// A part's axis-aligned bounding box, m.
@@ -243,8 +244,8 @@ struct Bounds {
 
 impl Bounds {
     fn of(points: &[[f64; 3]]) -> Bounds {
-        let start = Bounds { lo: Vector3::repeat(f64::INFINITY), hi: Vector3::repeat(f64::NEG_INFINITY) };
-        points.iter().map(|&p| Vector3::from(p)).fold(start, |b, p| Bounds { lo: b.lo.inf(&p), hi: b.hi.sup(&p) })
+        let (lo, hi) = mesh::bounds(points);
+        Bounds { lo: lo.into(), hi: hi.into() }
     }
 
     /// Overlapping or apart by at most `TOUCH_GAP`: pieces of one cut share its plane.

@@ -109,6 +109,10 @@ pub struct GripperInfo {
     /// Why this gripper: requested, named by the grasps, or fixed by their format (absent before 0.3).
     #[serde(default)]
     pub chosen_by: Option<String>,
+    /// A bundled model's published grip force per finger, N: a protocol's force outside it is
+    /// run as given, and this shows it beside `protocol.grip_force` (absent before 0.7.1).
+    #[serde(default)]
+    pub force_range: Option<[f64; 2]>,
 }
 
 /// The gripper of a run and why it was chosen (recorded in the summary).
@@ -133,7 +137,8 @@ impl Default for Gripper {
 
 impl Gripper {
     /// `protocol` as this gripper runs it: a URDF gripper closes with its own force; a bundled
-    /// one with the protocol's, said on stderr when it lies outside the gripper's published range.
+    /// one with the protocol's, said on stderr when it lies outside the gripper's published range
+    /// (which the records carry as `gripper.force_range`).
     pub fn runs(&self, mut protocol: Protocol) -> Protocol {
         if let Some(force) = self.info().grip_force {
             protocol.grip_force = force;
@@ -236,8 +241,12 @@ impl Gripper {
 
     pub fn info(&self) -> GripperInfo {
         match self {
-            Gripper::Named(n) => GripperInfo { name: n.model().description.into(), spec: None, grip_force: None, chosen_by: None },
-            Gripper::Urdf(g) => GripperInfo { name: g.name.clone(), spec: Some(g.spec.clone()), grip_force: Some(g.grip_force), chosen_by: None },
+            Gripper::Named(n) => {
+                GripperInfo { name: n.model().description.into(), spec: None, grip_force: None, chosen_by: None, force_range: Some(n.model().force_range) }
+            }
+            Gripper::Urdf(g) => {
+                GripperInfo { name: g.name.clone(), spec: Some(g.spec.clone()), grip_force: Some(g.grip_force), chosen_by: None, force_range: None }
+            }
         }
     }
 
