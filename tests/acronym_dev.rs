@@ -41,7 +41,7 @@ fn acronym_protocol_agrees_with_flex_labels_on_the_mug() {
     assert_eq!(total, 60);
     let balanced = agreement["balanced_accuracy"].as_f64().unwrap();
     eprintln!("mug, 60 grasps: balanced accuracy {balanced:.3}");
-    // v6 scores 0.923 on this sample on 0.7's merged cuts (0.883 on 0.6's), v5 0.923, v4 0.935 (0.881 on the
+    // v7 scores 0.974 on this sample, v6 0.923 on 0.7's merged cuts (0.883 on 0.6's), v5 0.923, v4 0.935 (0.881 on the
     // whole mug), v3 0.961, v2 0.935; v1's sharp-edged fingertips 0.868.
     assert!(balanced > 0.85, "balanced accuracy {balanced}");
     let geometry = &summary["objects"][0]["geometry"];

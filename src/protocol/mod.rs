@@ -278,6 +278,7 @@ fn grasp_physics() -> Physics {
         object_density: None,
         solver_iterations: None,
         max_hull_vertices: None,
+        noslip_iterations: None,
     }
 }
 
@@ -286,7 +287,7 @@ fn grasp_physics() -> Physics {
 fn acronym() -> Protocol {
     Protocol {
         name: "acronym".into(),
-        version: 6,
+        version: 7,
         description: "Imitation of ACRONYM's FleX labelling: floating hand, no gravity, close to a force \
                       threshold, shake along the approach axis then about the finger-slide axis; success = \
                       the object still touches both fingers and stayed in place in the hand frame."
@@ -298,10 +299,14 @@ fn acronym() -> Protocol {
         // agreement on 150 objects (validation 0.812, v4 0.814) at 0.85× the CPU per grasp.
         // v6, on the plane cuts' parts: pyramidal cones drop the wide grasps FleX drops, and
         // a 10 N grip keeps the narrow ones it keeps, so false positives and negatives come
-        // out at equal rates (docs/protocol.md).
+        // out at equal rates. v7: grasps leave our hand by MuJoCo's soft-friction creep, as
+        // fast in a plain hold as in the shakes (traced), so with softer friction (impratio
+        // 0.35) they leave in about half the time: fingers closing at 0.1 m/s, one cycle per
+        // shake, the same agreement in 0.55× the steps (docs/protocol.md).
         physics: Physics {
             cone: Cone::Pyramidal,
-            finger_damping: 200.0,
+            impratio: 0.35,
+            finger_damping: 100.0,
             finger_drive: FingerDrive::Motor,
             solimp: [0.85, 0.99, 0.001],
             max_hull_vertices: Some(32),
@@ -311,16 +316,16 @@ fn acronym() -> Protocol {
         start_penetration_tolerance: Some(0.002),
         check_contact_each_stage: true,
         stages: vec![
-            Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 },
+            Stage::Close { max_time: 0.5, settle_speed: 0.002, settle_time: 0.04 },
             Stage::ShakeTranslate {
                 name: "shake_approach".into(),
                 axis: [0.0, 0.0, 1.0],
                 frame: AxisFrame::Hand,
                 amplitude: 0.005,
                 frequency: 3.0,
-                cycles: 2.0,
+                cycles: 1.0,
             },
-            Stage::ShakeRotate { name: "shake_rotate".into(), axis: [1.0, 0.0, 0.0], amplitude: 0.1, frequency: 3.0, cycles: 2.0 },
+            Stage::ShakeRotate { name: "shake_rotate".into(), axis: [1.0, 0.0, 0.0], amplitude: 0.1, frequency: 3.0, cycles: 1.0 },
         ],
         success: SuccessRule::HeldInHand { max_displacement: 0.02, max_rotation: None },
         quality: None,
@@ -408,6 +413,7 @@ fn se3dif() -> Protocol {
             object_density: Some(1000.0),
             solver_iterations: None,
             max_hull_vertices: None,
+            noslip_iterations: None,
         },
         grip_force: 0.6,
         start_penetration_tolerance: None,

@@ -56,6 +56,10 @@ pub struct Physics {
     /// fewer vertices, a cheaper narrowphase; `None` (left out of the JSON): the parts as they are.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_hull_vertices: Option<u32>,
+    /// Iterations of MuJoCo's no-slip solver after the main one (`noslip_iterations`): friction
+    /// that holds a load below μ·N without MuJoCo's soft creep; `None` (left out of the JSON): off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noslip_iterations: Option<u32>,
 }
 
 impl Physics {

@@ -48,7 +48,7 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
         xml,
         r#"<mujoco model="mjgrasp {name}">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{dt}" integrator="implicitfast" cone="{cone}" gravity="0 0 0" impratio="{impratio}"{iterations}/>
+  <option timestep="{dt}" integrator="implicitfast" cone="{cone}" gravity="0 0 0" impratio="{impratio}"{iterations}{noslip}/>
   <default>
     <geom {contact}/>
     <joint solreflimit="{sr0} {sr1}" solimplimit="{si0} {si1} {si2}"/>
@@ -63,6 +63,7 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
         cone = p.cone.mjcf(),
         impratio = p.impratio,
         iterations = p.solver_iterations.map_or(String::new(), |n| format!(r#" iterations="{n}""#)),
+        noslip = p.noslip_iterations.map_or(String::new(), |n| format!(r#" noslip_iterations="{n}""#)),
         sr0 = p.solref[0],
         sr1 = p.solref[1],
         si0 = p.solimp[0],
@@ -183,5 +184,19 @@ mod tests {
         let (uncapped, capped) = (compiled_hull_vertices(None), compiled_hull_vertices(Some(16)));
         assert!(uncapped.iter().all(|&n| n == 200), "{uncapped:?}");
         assert!(capped.iter().all(|&n| n <= 16), "{capped:?}");
+    }
+
+    #[test]
+    fn noslip_iterations_reach_the_compiled_model_only_when_asked() {
+        let hulls = Decomposition { hulls: vec![vec![[0.0, 0.0, 0.0], [0.02, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.02]]] };
+        let mass = MassProperties { mass: 0.1, com: [0.005; 3], inertia: Matrix3::identity() * 4e-6 };
+        let object = ObjectModel { name: "tetra", hulls: &hulls, mass: &mass, volume: 1.3e-6, friction: 1.0, visual_mesh_file: None };
+        let compiled = |noslip: Option<u32>| {
+            let mut protocol = Protocol::preset("acronym").unwrap();
+            protocol.physics.noslip_iterations = noslip;
+            let world = World::from_xml(&scene_xml(&object, &protocol, &Gripper::default(), &Pose::identity())).unwrap();
+            world.model.ffi().opt.noslip_iterations
+        };
+        assert_eq!((compiled(None), compiled(Some(10))), (0, 10));
     }
 }

@@ -63,7 +63,7 @@ impl Default for AutoParams {
 impl Default for DecompositionParams {
     /// Plane cuts: on the 150 calibration objects their parts stick out less than `auto`'s
     /// (excess p95 1.23 mm on average against 1.87) at 2 s per object where `auto`'s CoACD takes
-    /// minutes, and `acronym` v6 is calibrated on them (docs/geometry.md, docs/protocol.md).
+    /// minutes, and `acronym` v6 and v7 are calibrated on them (docs/geometry.md, docs/protocol.md).
     fn default() -> Self {
         DecompositionParams::Cuts(CutsParams::default())
     }

@@ -240,14 +240,11 @@ impl Gripper {
     }
 
     pub fn info(&self) -> GripperInfo {
-        match self {
-            Gripper::Named(n) => {
-                GripperInfo { name: n.model().description.into(), spec: None, grip_force: None, chosen_by: None, force_range: Some(n.model().force_range) }
-            }
-            Gripper::Urdf(g) => {
-                GripperInfo { name: g.name.clone(), spec: Some(g.spec.clone()), grip_force: Some(g.grip_force), chosen_by: None, force_range: None }
-            }
-        }
+        let (name, spec, grip_force) = match self {
+            Gripper::Named(n) => (n.model().description.into(), None, None),
+            Gripper::Urdf(g) => (g.name.clone(), Some(g.spec.clone()), Some(g.grip_force)),
+        };
+        GripperInfo { name, spec, grip_force, chosen_by: None, force_range: self.force_range() }
     }
 
     /// Axis-aligned boxes covering a bundled hand's collision geoms with the fingers open, as
