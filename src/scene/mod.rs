@@ -157,9 +157,9 @@ mod tests {
     use super::*;
     use crate::sim::world::World;
 
-    /// Vertices of each object hull in the compiled model's convex-hull graphs.
-    fn compiled_hull_vertices(max_hull_vertices: Option<u32>) -> Vec<i32> {
-        // 200 points on a 3 cm sphere (a Fibonacci lattice): every one of them is a hull vertex.
+    /// Two 3 cm spheres of 200 hull vertices each (a Fibonacci lattice), compiled as the object of
+    /// `acronym` with `edit` applied to the protocol.
+    fn compiled_spheres(edit: impl FnOnce(&mut Protocol)) -> World {
         let sphere: Vec<[f64; 3]> = (0..200)
             .map(|i| {
                 let z = 1.0 - 2.0 * (i as f64 + 0.5) / 200.0;
@@ -171,12 +171,17 @@ mod tests {
         let mass = MassProperties { mass: 0.1, com: [0.0; 3], inertia: Matrix3::identity() * 4e-5 };
         let object = ObjectModel { name: "ball", hulls: &hulls, mass: &mass, volume: 1e-4, friction: 1.0, visual_mesh_file: None };
         let mut protocol = Protocol::preset("acronym").unwrap();
-        protocol.physics.max_hull_vertices = max_hull_vertices;
-        let world = World::from_xml(&scene_xml(&object, &protocol, &Gripper::default(), &Pose::identity())).unwrap();
+        edit(&mut protocol);
+        World::from_xml(&scene_xml(&object, &protocol, &Gripper::default(), &Pose::identity())).unwrap()
+    }
+
+    /// Vertices of each object hull in the compiled model's convex-hull graphs.
+    fn compiled_hull_vertices(max_hull_vertices: Option<u32>) -> Vec<i32> {
+        let world = compiled_spheres(|p| p.physics.max_hull_vertices = max_hull_vertices);
         let model = &world.model;
         let mesh = |k: usize| model.name_to_id(MjtObjBase::mjOBJ_MESH, &format!("hull{k}")).expect("hull mesh");
         // A hull graph starts with its vertex count.
-        (0..hulls.hulls.len()).map(|k| model.mesh_graph()[model.mesh_graphadr()[mesh(k)] as usize]).collect()
+        (0..2).map(|k| model.mesh_graph()[model.mesh_graphadr()[mesh(k)] as usize]).collect()
     }
 
     #[test]
@@ -188,15 +193,7 @@ mod tests {
 
     #[test]
     fn noslip_iterations_reach_the_compiled_model_only_when_asked() {
-        let hulls = Decomposition { hulls: vec![vec![[0.0, 0.0, 0.0], [0.02, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.02]]] };
-        let mass = MassProperties { mass: 0.1, com: [0.005; 3], inertia: Matrix3::identity() * 4e-6 };
-        let object = ObjectModel { name: "tetra", hulls: &hulls, mass: &mass, volume: 1.3e-6, friction: 1.0, visual_mesh_file: None };
-        let compiled = |noslip: Option<u32>| {
-            let mut protocol = Protocol::preset("acronym").unwrap();
-            protocol.physics.noslip_iterations = noslip;
-            let world = World::from_xml(&scene_xml(&object, &protocol, &Gripper::default(), &Pose::identity())).unwrap();
-            world.model.ffi().opt.noslip_iterations
-        };
-        assert_eq!((compiled(None), compiled(Some(10))), (0, 10));
+        let noslip = |n: Option<u32>| compiled_spheres(|p| p.physics.noslip_iterations = n).model.ffi().opt.noslip_iterations;
+        assert_eq!((noslip(None), noslip(Some(10))), (0, 10));
     }
 }
