@@ -6,25 +6,21 @@ mod common;
 use common::{MUG, acronym_root, mjgrasp, read_jsonl, stderr};
 
 fn run(protocol: &str, sample: &str) -> Option<(serde_json::Value, Vec<serde_json::Value>)> {
+    run_on(MUG, &["--protocol", protocol], sample)
+}
+
+/// `eval` on one dev object with `protocol_args` (`--protocol NAME` or `--protocol-file F`).
+fn run_on(object: &str, protocol_args: &[&str], sample: &str) -> Option<(serde_json::Value, Vec<serde_json::Value>)> {
     let Some(root) = acronym_root() else {
         eprintln!("skipped: no ACRONYM dev set (set MJGRASP_ACRONYM)");
         return None;
     };
     let out = tempfile::tempdir().unwrap();
-    let h5 = root.join("grasps").join(format!("{MUG}.h5"));
-    let result = mjgrasp(&[
-        "eval",
-        "--dataset",
-        root.to_str().unwrap(),
-        "--protocol",
-        protocol,
-        "--sample",
-        sample,
-        "--out",
-        out.path().to_str().unwrap(),
-        "--quiet",
-        h5.to_str().unwrap(),
-    ]);
+    let h5 = root.join("grasps").join(format!("{object}.h5"));
+    let (root, out_dir, h5) = (root.to_str().unwrap(), out.path().to_str().unwrap(), h5.to_str().unwrap());
+    let mut args = vec!["eval", "--dataset", root, "--sample", sample, "--out", out_dir, "--quiet", h5];
+    args.extend_from_slice(protocol_args);
+    let result = mjgrasp(&args);
     assert!(result.status.success(), "{}", stderr(&result));
     let summary = serde_json::from_slice(&std::fs::read(out.path().join("summary.json")).unwrap()).unwrap();
     Some((summary, read_jsonl(&out.path().join("grasps.jsonl"))))
@@ -46,6 +42,30 @@ fn acronym_protocol_agrees_with_flex_labels_on_the_mug() {
     assert!(balanced > 0.85, "balanced accuracy {balanced}");
     let geometry = &summary["objects"][0]["geometry"];
     assert!(geometry["hull_count"].as_u64().unwrap() > 4, "the mug must be decomposed: {geometry}");
+}
+
+/// A mug on which `lift` v2's 2 ms step let closed grasps jitter until the mug was thrown out:
+/// 15 of these 40 verdicts flipped at 1 ms.
+const JITTERY_MUG: &str = "Mug_187859d3c3a2fd23f54e1b6f41fdd78a_0.026361220901560414";
+
+#[test]
+fn lift_verdicts_keep_at_half_the_timestep() {
+    let mut halved = mjgrasp::protocol::Protocol::preset("lift").unwrap();
+    halved.physics.timestep /= 2.0;
+    let file = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(file.path(), serde_json::to_vec(&halved).unwrap()).unwrap();
+    let Some((_, preset)) = run_on(JITTERY_MUG, &["--protocol", "lift"], "40") else { return };
+    let (_, fine) = run_on(JITTERY_MUG, &["--protocol-file", file.path().to_str().unwrap()], "40").unwrap();
+    let verdicts = |records: &[serde_json::Value]| -> std::collections::BTreeMap<u64, bool> {
+        records.iter().map(|r| (r["grasp_index"].as_u64().unwrap(), r["success"].as_bool().unwrap())).collect()
+    };
+    let (preset, fine) = (verdicts(&preset), verdicts(&fine));
+    assert_eq!((preset.len(), preset.keys().collect::<Vec<_>>()), (40, fine.keys().collect()));
+    let flipped = preset.iter().filter(|(grasp, held)| fine[grasp] != **held).count();
+    let held = preset.values().filter(|held| **held).count();
+    eprintln!("lift on mug 1878, 40 grasps: {held} held, {flipped} verdicts flip at half the timestep");
+    // v3 (1 ms): 39 held, none flips; v2 (2 ms): 23 held, 15 flipped.
+    assert!(held >= 30 && flipped <= 2, "{held} held, {flipped} flipped");
 }
 
 #[test]

@@ -62,8 +62,8 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     }
     let good_random = table["differences"].as_array().unwrap().iter().find(|d| d["a"] == "good" && d["b"] == "random").expect("good − random").clone();
     assert!(good_random["low"].as_f64().unwrap() > 0.0, "good beats random beyond the interval: {good_random}");
-    assert!(table["caption"].as_str().unwrap().contains("protocol lift v2 · seed 0"), "{}", table["caption"]);
-    assert!(printed.contains("| good | lift v2 |") && printed.contains("% ["), "{printed}");
+    assert!(table["caption"].as_str().unwrap().contains("protocol lift v3 · seed 0"), "{}", table["caption"]);
+    assert!(printed.contains("| good | lift v3 |") && printed.contains("% ["), "{printed}");
 
     let tex = std::fs::read_to_string(report.join("table.tex")).unwrap();
     assert!(tex.contains("\\toprule") && tex.contains("good &"), "{tex}");

@@ -156,7 +156,7 @@ fn a_changed_protocol_is_custom_in_records_summary_terminal_and_resume() {
     for record in read_jsonl(&f.path("custom/grasps.jsonl")) {
         assert_eq!((record["protocol"].as_str(), record["protocol_hash"].as_str()), (Some("custom:lift"), Some(hash.as_str())));
     }
-    assert!(String::from_utf8_lossy(&custom.stdout).contains(&format!("protocol custom:lift v2 #{hash}")));
+    assert!(String::from_utf8_lossy(&custom.stdout).contains(&format!("protocol custom:lift v3 #{hash}")));
 
     // The preset is not the custom protocol: resuming one over the other is refused.
     let over = f.eval("custom", &[&bx]);

@@ -214,7 +214,7 @@ impl ProtocolId {
         (!self.preset).then(|| self.hash.clone())
     }
 
-    /// `lift v2`, or `custom:lift v2 #3fa2b1c04d5e`.
+    /// `lift v3`, or `custom:lift v3 #3fa2b1c04d5e`.
     pub fn label(&self) -> String {
         match self.record_hash() {
             None => format!("{} v{}", self.name, self.version),
@@ -339,16 +339,18 @@ fn acronym() -> Protocol {
 fn lift() -> Protocol {
     Protocol {
         name: "lift".into(),
-        version: 2,
-        description: "Close without gravity, switch gravity on, lift 15 cm in 0.75 s, hold 0.5 s, shake ±2 cm \
-                      at 2 Hz vertically; success = both fingers touch the object and its COM moved less \
-                      than 3 cm in the hand frame."
+        version: 3,
+        description: "Close without gravity, switch gravity on, hold 0.1 s, lift 15 cm in 0.5 s, hold 0.25 s, \
+                      shake ±2 cm at 2 Hz vertically (one cycle); success = both fingers touch the object and \
+                      its COM moved less than 3 cm in the hand frame."
             .into(),
         // Stiff friction (impratio 10) and a force-limited servo, so that a load below 2μF stays
         // in the hand and one above slips (tests/lift_physics.rs).
         physics: Physics {
             impratio: 10.0,
-            timestep: 0.002,
+            // At 2 ms (v2) a closed grasp on a light object could jitter until the object was
+            // thrown out: 19.8 % of v2's verdicts flip at 1 ms (docs/protocol.md, `lift` v3).
+            timestep: 0.001,
             // Critical damping of the servo on a 15 g finger: 2·sqrt(kp·m).
             finger_damping: 17.0,
             finger_drive: FingerDrive::ForceLimitedPosition { speed: 0.1, kp: 5000.0, overshoot: 0.02 },
@@ -360,16 +362,18 @@ fn lift() -> Protocol {
         stages: vec![
             Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 },
             Stage::GravityOn { g: 9.81 },
-            Stage::Hold { duration: 0.2 },
-            Stage::Lift { height: 0.15, duration: 0.75 },
-            Stage::Hold { duration: 0.5 },
+            Stage::Hold { duration: 0.1 },
+            // Shorter than v2's (0.2 s, 0.75 s, 0.5 s, two cycles) to pay for the 1 ms step; peak
+            // accelerations of 3.5 m/s² (minimum-jerk lift) and 3.2 m/s² (the shake).
+            Stage::Lift { height: 0.15, duration: 0.5 },
+            Stage::Hold { duration: 0.25 },
             Stage::ShakeTranslate {
                 name: "shake_vertical".into(),
                 axis: [0.0, 0.0, 1.0],
                 frame: AxisFrame::World,
                 amplitude: 0.02,
                 frequency: 2.0,
-                cycles: 2.0,
+                cycles: 1.0,
             },
         ],
         success: SuccessRule::HeldInHand { max_displacement: 0.03, max_rotation: None },
@@ -482,7 +486,7 @@ fn corrected_perturbations() -> Vec<Stage> {
 fn full() -> Protocol {
     Protocol {
         name: "full".into(),
-        version: 2,
+        version: 3,
         description: "The lift protocol, then the thesis's perturbation tests as its text defines them (shakes \
                       along x, y, z about a fixed centre, five random orientations about the grasp centre, five \
                       random orientations with a 0.05k move), k ~ U[0.4, 0.8]; grasp matrix with 8-edge friction \

@@ -33,7 +33,7 @@ struct Verdict {
 }
 
 impl Verdict {
-    /// `lift v2`, `custom:lift v2 #…`, or `unnamed` for records that do not say.
+    /// `lift v3`, `custom:lift v3 #…`, or `unnamed` for records that do not say.
     fn protocol_label(&self) -> String {
         let Some(name) = &self.protocol else { return "unnamed".into() };
         let version = self.protocol_version.map_or(String::new(), |v| format!(" v{v}"));

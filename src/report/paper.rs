@@ -56,7 +56,7 @@ impl ModelRun {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelRow {
     pub model: String,
-    /// `lift v2`, or `custom:lift v2 #…`.
+    /// `lift v3`, or `custom:lift v3 #…`.
     pub protocol: String,
     pub seed: u64,
     pub gripper: String,

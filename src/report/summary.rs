@@ -254,7 +254,7 @@ impl RunSummary {
         Outcome::of(self.objects.len() + self.errors.len(), self.errors.len())
     }
 
-    /// `lift v2`, or `custom:lift v2 #…` for a protocol that is not a preset as defined.
+    /// `lift v3`, or `custom:lift v3 #…` for a protocol that is not a preset as defined.
     pub fn protocol_label(&self) -> String {
         self.protocol_id.as_ref().map_or_else(|| format!("{} v{}", self.protocol.name, self.protocol.version), ProtocolId::label)
     }
