@@ -157,8 +157,11 @@ mod tests {
     use super::*;
     use crate::sim::world::World;
 
-    /// Two 3 cm spheres of 200 hull vertices each (a Fibonacci lattice), compiled as the object of
-    /// `acronym` with `edit` applied to the protocol.
+    /// How many spheres `compiled_spheres` stacks into its object.
+    const SPHERES: usize = 2;
+
+    /// `SPHERES` 3 cm spheres, 5 cm apart, of 200 hull vertices each (a Fibonacci lattice),
+    /// compiled as the object of `acronym` with `edit` applied to the protocol.
     fn compiled_spheres(edit: impl FnOnce(&mut Protocol)) -> World {
         let sphere: Vec<[f64; 3]> = (0..200)
             .map(|i| {
@@ -167,7 +170,7 @@ mod tests {
                 [0.03 * r * phi.cos(), 0.03 * r * phi.sin(), 0.03 * z]
             })
             .collect();
-        let hulls = Decomposition { hulls: vec![sphere.clone(), sphere.iter().map(|p| [p[0], p[1], p[2] + 0.05]).collect()] };
+        let hulls = Decomposition { hulls: (0..SPHERES).map(|k| sphere.iter().map(|p| [p[0], p[1], p[2] + 0.05 * k as f64]).collect()).collect() };
         let mass = MassProperties { mass: 0.1, com: [0.0; 3], inertia: Matrix3::identity() * 4e-5 };
         let object = ObjectModel { name: "ball", hulls: &hulls, mass: &mass, volume: 1e-4, friction: 1.0, visual_mesh_file: None };
         let mut protocol = Protocol::preset("acronym").unwrap();
@@ -181,7 +184,7 @@ mod tests {
         let model = &world.model;
         let mesh = |k: usize| model.name_to_id(MjtObjBase::mjOBJ_MESH, &format!("hull{k}")).expect("hull mesh");
         // A hull graph starts with its vertex count.
-        (0..2).map(|k| model.mesh_graph()[model.mesh_graphadr()[mesh(k)] as usize]).collect()
+        (0..SPHERES).map(|k| model.mesh_graph()[model.mesh_graphadr()[mesh(k)] as usize]).collect()
     }
 
     #[test]
