@@ -220,7 +220,8 @@ fn the_default_plane_cuts_hug_the_bowl_closer_than_v_hacd_and_miss_none_of_it() 
     };
     let (_, vhacd) = geometry("vhacd", &["--decomposition", "vhacd"]);
     let (settings, cuts) = geometry("cuts", &["--max-hulls", "40"]);
-    assert_eq!((settings["backend"].as_str(), settings["tolerance_mm"].as_f64(), settings["max_hulls"].as_u64()), (Some("cuts"), Some(1.0), Some(40)));
+    let recorded = (settings["backend"].as_str(), settings["tolerance_mm"].as_f64(), settings["max_excess_mm"].as_f64(), settings["max_hulls"].as_u64());
+    assert_eq!(recorded, (Some("cuts"), Some(1.0), Some(3.0), Some(40)));
     let error = |g: &serde_json::Value, way: &str, at: &str| g["surface_error"][way][at].as_f64().unwrap();
     assert!(error(&cuts, "excess", "p95_mm") < error(&vhacd, "excess", "p95_mm"), "cuts {cuts}, V-HACD {vhacd}");
     assert!(error(&cuts, "missing", "max_mm") < 1e-6, "{cuts}");

@@ -283,6 +283,9 @@ pub struct DecompositionArgs {
     /// Cuts: a part is cut again while its excess p95 is above this [default: 1 mm].
     #[arg(long, value_name = "MM")]
     pub cuts_tolerance_mm: Option<f64>,
+    /// Cuts: … or while any point sampled on its hull sticks out more than this [default: 3 mm].
+    #[arg(long, value_name = "MM")]
+    pub cuts_max_excess_mm: Option<f64>,
     /// CoACD: concavity threshold, smaller gives more and tighter parts [default: 0.05].
     #[arg(long)]
     pub coacd_threshold: Option<f64>,
@@ -321,7 +324,7 @@ impl DecompositionArgs {
             || self.coacd_mcts_depth.is_some()
             || self.coacd_max_hull_vertices.is_some();
         let vhacd_given = self.vhacd_resolution.is_some() || self.vhacd_concavity.is_some();
-        let cuts_given = self.cuts_tolerance_mm.is_some();
+        let cuts_given = self.cuts_tolerance_mm.is_some() || self.cuts_max_excess_mm.is_some();
         if let Some(dir) = &self.hulls {
             if coacd_given || vhacd_given || cuts_given || self.max_hulls.is_some() || self.excess_target_mm.is_some() || self.decomposition.is_some() {
                 return Err("--hulls uses given parts: it takes no decomposition options".into());
@@ -359,7 +362,11 @@ impl DecompositionArgs {
 
     fn cuts(&self) -> CutsParams {
         let d = CutsParams::default();
-        CutsParams { tolerance_mm: self.cuts_tolerance_mm.unwrap_or(d.tolerance_mm), max_hulls: self.max_hulls.unwrap_or(d.max_hulls) }
+        CutsParams {
+            tolerance_mm: self.cuts_tolerance_mm.unwrap_or(d.tolerance_mm),
+            max_excess_mm: self.cuts_max_excess_mm.unwrap_or(d.max_excess_mm),
+            max_hulls: self.max_hulls.unwrap_or(d.max_hulls),
+        }
     }
 
     fn coacd(&self) -> CoacdParams {
@@ -503,6 +510,7 @@ impl CliNames {
             "max_hulls" => "--max-hulls",
             "target_excess_p95_mm" => "--excess-target-mm",
             "tolerance_mm" => "--cuts-tolerance-mm",
+            "max_excess_mm" => "--cuts-max-excess-mm",
             "threshold" => "--coacd-threshold",
             "preprocess_resolution" => "--coacd-preprocess-resolution",
             "sample_resolution" => "--coacd-resolution",
@@ -577,19 +585,17 @@ mod tests {
 
     #[test]
     fn the_cuts_flags_reach_their_backend_and_no_other() {
-        let cuts = params(&["--decomposition", "cuts", "--cuts-tolerance-mm", "2", "--max-hulls", "40"]);
-        assert_eq!(cuts, Ok(DecompositionParams::Cuts(CutsParams { tolerance_mm: 2.0, max_hulls: 40 })));
+        let cuts = params(&["--decomposition", "cuts", "--cuts-tolerance-mm", "2", "--cuts-max-excess-mm", "5", "--max-hulls", "40"]);
+        assert_eq!(cuts, Ok(DecompositionParams::Cuts(CutsParams { tolerance_mm: 2.0, max_excess_mm: 5.0, max_hulls: 40 })));
         assert_eq!(
             params(&["--cuts-tolerance-mm", "2"]),
             Ok(DecompositionParams::Cuts(CutsParams { tolerance_mm: 2.0, ..CutsParams::default() })),
             "cuts is the default"
         );
         for backend in ["vhacd", "coacd", "auto"] {
-            assert_eq!(
-                params(&["--decomposition", backend, "--cuts-tolerance-mm", "2"]),
-                Err("--cuts-* options need --decomposition cuts".into()),
-                "{backend}"
-            );
+            for flag in ["--cuts-tolerance-mm", "--cuts-max-excess-mm"] {
+                assert_eq!(params(&["--decomposition", backend, flag, "2"]), Err("--cuts-* options need --decomposition cuts".into()), "{backend} {flag}");
+            }
         }
     }
 }

@@ -1,6 +1,8 @@
 //! Plane cuts: the mesh's surface cut by planes, recursively, each piece's part the exact convex
 //! hull of its clipped triangles — until every part sticks out of the object by at most a
-//! tolerance, or the part budget is spent.
+//! tolerance, or the part budget is spent. The tolerance bounds a part's excess p95 and the
+//! farthest of its samples: a small region can stick out far (a bottle's neck inside the cone of
+//! its shoulders) where fingers grasp it, and p95 over the whole part does not see it.
 //!
 //! Why it covers the object: a piece is the surface inside a convex cell (the cuts that made it),
 //! and the object's solid inside that cell is bounded by that surface and by the cut faces, whose
@@ -8,8 +10,8 @@
 //! so it holds the solid (a hull that drops points is refused): no part ever misses surface, and
 //! the parts only add excess.
 //!
-//! Each step cuts the part that sticks out most (its excess p95 — measured as the surface error
-//! measures it — times its hull's area), choosing among planes across the piece's principal and
+//! Each step cuts the part that sticks out most (how many times its tolerance its excess is —
+//! measured as the surface error measures it — times its hull's area), choosing among planes across the piece's principal and
 //! coordinate axes the one whose halves stick out least. Touching pieces that one part fits
 //! within the tolerance are then merged, and the parts freed go to the pieces still above it:
 //! fewer parts within the same tolerance, so cheaper MuJoCo steps. It is CoACD's idea (Wei et
@@ -35,12 +37,14 @@ use crate::geometry::winding::WindingNumber;
 pub struct CutsParams {
     /// A part is cut again while its excess p95 is above this, mm.
     pub tolerance_mm: f64,
+    /// … or while any of its samples sticks out more than this, mm.
+    pub max_excess_mm: f64,
     pub max_hulls: u32,
 }
 
 impl Default for CutsParams {
     fn default() -> Self {
-        CutsParams { tolerance_mm: 1.0, max_hulls: 64 }
+        CutsParams { tolerance_mm: 1.0, max_excess_mm: MAX_EXCESS_MM, max_hulls: 64 }
     }
 }
 
@@ -49,6 +53,9 @@ impl CutsParams {
         if !(self.tolerance_mm.is_finite() && self.tolerance_mm > 0.0) {
             return Err((format!("{prefix}tolerance_mm"), self.tolerance_mm.to_string(), "must be a positive number of mm"));
         }
+        if !(self.max_excess_mm.is_finite() && self.max_excess_mm > 0.0) {
+            return Err((format!("{prefix}max_excess_mm"), self.max_excess_mm.to_string(), "must be a positive number of mm"));
+        }
         if self.max_hulls == 0 {
             return Err((format!("{prefix}max_hulls"), "0".into(), "must be at least 1"));
         }
@@ -56,6 +63,8 @@ impl CutsParams {
     }
 }
 
+/// The default bound on a part's farthest sample, mm (docs/geometry.md, "Bounded excess").
+const MAX_EXCESS_MM: f64 = 3.0;
 /// Points sampled on a candidate part's hull to measure its excess.
 const SAMPLES_PER_PART: usize = 160;
 /// Cut positions along each axis, as fractions of the piece's extent.
@@ -76,15 +85,32 @@ type Triangle = [Vector3<f64>; 3];
 struct Piece {
     triangles: Vec<Triangle>,
     hull: Vec<[f64; 3]>,
-    /// The part's excess p95, m.
+    /// The part's excess p95 and its farthest sample's, m.
     excess: f64,
+    worst: f64,
     area: f64,
 }
 
-impl Piece {
-    /// What cutting this piece is worth: how far its part sticks out, over how much surface.
-    fn badness(&self) -> f64 {
-        self.excess * self.area
+/// How far a part may stick out, m.
+#[derive(Clone, Copy)]
+struct Tolerance {
+    p95: f64,
+    worst: f64,
+}
+
+impl Tolerance {
+    /// How many times its tolerance a piece's part sticks out, by its worse measure.
+    fn overshoot(&self, piece: &Piece) -> f64 {
+        (piece.excess / self.p95).max(piece.worst / self.worst)
+    }
+
+    fn fits(&self, piece: &Piece) -> bool {
+        self.overshoot(piece) <= 1.0
+    }
+
+    /// What cutting a piece is worth: how far its part sticks out, over how much surface.
+    fn badness(&self, piece: &Piece) -> f64 {
+        self.overshoot(piece) * piece.area
     }
 }
 
@@ -130,7 +156,8 @@ impl Judge {
         let mut excess: Vec<f64> = sample_triangles(&faces, SAMPLES_PER_PART, &mut self.rng).iter().map(|(_, p)| self.excess_at(p)).collect();
         excess.sort_by(f64::total_cmp);
         let p95 = excess[(0.95 * excess.len() as f64).ceil() as usize - 1];
-        Some(Piece { triangles, hull: hull.vertices, excess: p95, area })
+        let worst = excess[excess.len() - 1];
+        Some(Piece { triangles, hull: hull.vertices, excess: p95, worst, area })
     }
 
     /// How far `p` lies outside the solid, m (0 inside). The winding number decides inside where
@@ -150,7 +177,7 @@ pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]
     let mut judge = Judge::new(mesh)?;
     let triangles: Vec<Triangle> = mesh.triangles.iter().map(|t| t.map(|i| Vector3::from(mesh.vertices[i as usize]))).collect();
     let Some(whole) = judge.piece(triangles) else { bail!("the mesh has no solid hull") };
-    let tolerance = params.tolerance_mm * 1e-3;
+    let tolerance = Tolerance { p95: params.tolerance_mm * 1e-3, worst: params.max_excess_mm * 1e-3 };
     let mut pieces = vec![whole];
     // Cutting leaves neighbours that one part would fit as well; merging them frees budget for
     // the pieces still above tolerance, until no merge frees any.
@@ -158,7 +185,7 @@ pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]
         pieces = cut(pieces, &mut judge, tolerance, params.max_hulls as usize);
         let count = pieces.len();
         pieces = merge(pieces, &mut judge, tolerance);
-        if pieces.len() == count || pieces.iter().all(|p| p.excess <= tolerance) {
+        if pieces.len() == count || pieces.iter().all(|p| tolerance.fits(p)) {
             break;
         }
     }
@@ -167,15 +194,15 @@ pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]
 
 /// Cuts the piece that sticks out most, again and again, until every piece is within
 /// `tolerance` or there are `budget` pieces.
-fn cut(mut pending: Vec<Piece>, judge: &mut Judge, tolerance: f64, budget: usize) -> Vec<Piece> {
+fn cut(mut pending: Vec<Piece>, judge: &mut Judge, tolerance: Tolerance, budget: usize) -> Vec<Piece> {
     let mut done = Vec::new();
-    while let Some(worst) = pending.iter().enumerate().max_by(|a, b| a.1.badness().total_cmp(&b.1.badness())).map(|(k, _)| k) {
+    while let Some(worst) = pending.iter().enumerate().max_by(|a, b| tolerance.badness(a.1).total_cmp(&tolerance.badness(b.1))).map(|(k, _)| k) {
         let piece = pending.swap_remove(worst);
-        if piece.excess <= tolerance || done.len() + pending.len() + 2 > budget {
+        if tolerance.fits(&piece) || done.len() + pending.len() + 2 > budget {
             done.push(piece);
             continue;
         }
-        match best_cut(&piece, judge) {
+        match best_cut(&piece, judge, tolerance) {
             Some(halves) => pending.extend(halves),
             None => done.push(piece),
         }
@@ -185,7 +212,7 @@ fn cut(mut pending: Vec<Piece>, judge: &mut Judge, tolerance: f64, budget: usize
 
 /// Joins pairs of touching pieces whose joint part is within `tolerance`, the closest-fitting
 /// pair first, until no pair is.
-fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: f64) -> Vec<Piece> {
+fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: Tolerance) -> Vec<Piece> {
     let mut live: Vec<Option<(Piece, Bounds)>> = pieces
         .into_iter()
         .map(|p| {
@@ -198,7 +225,7 @@ fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: f64) -> Vec<Piece> {
     for j in 0..live.len() {
         joints.extend(joints_with(&live, j, judge, tolerance));
     }
-    while let Some(best) = joints.iter().enumerate().min_by(|a, b| a.1.2.excess.total_cmp(&b.1.2.excess)).map(|(k, _)| k) {
+    while let Some(best) = joints.iter().enumerate().min_by(|a, b| tolerance.overshoot(&a.1.2).total_cmp(&tolerance.overshoot(&b.1.2))).map(|(k, _)| k) {
         let (i, j, joint) = joints.swap_remove(best);
         live[i] = None;
         live[j] = None;
@@ -211,7 +238,7 @@ fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: f64) -> Vec<Piece> {
 }
 
 /// The joint parts within tolerance of piece `j` with each live piece before it that it touches.
-fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, tolerance: f64) -> Vec<(usize, usize, Piece)> {
+fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, tolerance: Tolerance) -> Vec<(usize, usize, Piece)> {
     let Some((b, b_bounds)) = &live[j] else { return Vec::new() };
     let mut joints = Vec::new();
     for (i, entry) in live[..j].iter().enumerate() {
@@ -220,7 +247,7 @@ fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, to
             continue;
         }
         let triangles = a.triangles.iter().chain(&b.triangles).copied().collect();
-        if let Some(joint) = judge.piece(triangles).filter(|p| p.excess <= tolerance) {
+        if let Some(joint) = judge.piece(triangles).filter(|p| tolerance.fits(p)) {
             joints.push((i, j, joint));
         }
     }
@@ -254,8 +281,8 @@ impl Bounds {
     }
 }
 
-/// The two pieces of the candidate cut whose parts stick out least in all (excess × area).
-fn best_cut(piece: &Piece, judge: &mut Judge) -> Option<[Piece; 2]> {
+/// The two pieces of the candidate cut whose parts stick out least in all (overshoot × area).
+fn best_cut(piece: &Piece, judge: &mut Judge, tolerance: Tolerance) -> Option<[Piece; 2]> {
     let mut best: Option<(f64, [Piece; 2])> = None;
     for axis in cut_axes(&piece.triangles) {
         let (lo, hi) = piece.triangles.iter().flatten().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)));
@@ -263,7 +290,7 @@ fn best_cut(piece: &Piece, judge: &mut Judge) -> Option<[Piece; 2]> {
             let offset = lo + fraction * (hi - lo);
             let (below, above) = clip(&piece.triangles, &axis, offset);
             let (Some(below), Some(above)) = (judge.piece(below), judge.piece(above)) else { continue };
-            let cost = below.badness() + above.badness();
+            let cost = tolerance.badness(&below) + tolerance.badness(&above);
             if best.as_ref().is_none_or(|(c, _)| cost < *c) {
                 best = Some((cost, [below, above]));
             }
@@ -366,6 +393,18 @@ mod tests {
     }
 
     #[test]
+    fn a_bottles_neck_is_cut_out_of_its_shoulders_cone() {
+        // As calibration bottle 1578: a punted base, a domed shoulder and a narrow neck, where a
+        // part whose p95 passes can hold the neck inside a cone 11 mm wider than it.
+        let profile = [(0.0, 0.012), (0.055, 0.0), (0.064, 0.004), (0.064, 0.2), (0.055, 0.235), (0.035, 0.255), (0.015, 0.262), (0.015, 0.33), (0.0, 0.33)];
+        let bottle = shapes::revolve(&profile);
+        let unbounded = CutsParams { max_excess_mm: 1e3, ..CutsParams::default() };
+        let [loose, bounded] = [unbounded, CutsParams::default()].map(|params| surface_error(&bottle, &decompose(&bottle, &params).unwrap()));
+        assert!(loose.excess.max_mm > 8.0, "without the bound, a part sticks out far: {loose:?}");
+        assert!(bounded.excess.max_mm < 4.0 && bounded.excess.p95_mm < loose.excess.p95_mm, "{bounded:?} against {loose:?}");
+    }
+
+    #[test]
     fn pieces_that_one_part_fits_as_well_are_merged_into_it() {
         let cube = shapes::box_mesh(0.04, 0.05, 0.06);
         let mut judge = Judge::new(&cube).unwrap();
@@ -373,7 +412,7 @@ mod tests {
         let (below, above) = clip(&triangles, &Vector3::x(), 0.0);
         let (left, right) = clip(&above, &Vector3::y(), 0.0);
         let pieces = [below, left, right].map(|t| judge.piece(t).unwrap()).into();
-        let merged = merge(pieces, &mut judge, 1e-3);
+        let merged = merge(pieces, &mut judge, Tolerance { p95: 1e-3, worst: 3e-3 });
         assert_eq!(merged.len(), 1);
         assert!(merged[0].excess < 1e-9 && holds(&TriMesh::convex_hull(&merged[0].hull), &cube.vertices));
     }
@@ -390,7 +429,7 @@ mod tests {
     #[test]
     fn the_part_budget_holds_and_the_parts_repeat_exactly() {
         let mug = shapes::mug(0.04, 0.1, 0.004);
-        let params = CutsParams { tolerance_mm: 0.01, max_hulls: 12 };
+        let params = CutsParams { tolerance_mm: 0.01, max_excess_mm: 0.01, max_hulls: 12 };
         let parts = decompose(&mug, &params).unwrap();
         assert_eq!(parts.len(), 12);
         assert!(surface_error(&mug, &parts).missing.max_mm < 1e-6, "a tight budget leaves excess, never missing surface");
