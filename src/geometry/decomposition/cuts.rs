@@ -11,10 +11,11 @@
 //! the parts only add excess.
 //!
 //! Each step cuts the part that sticks out most (how many times its tolerance its excess is —
-//! measured as the surface error measures it — times its hull's area), choosing among planes across the piece's principal and
-//! coordinate axes the one whose halves stick out least. Touching pieces that one part fits
-//! within the tolerance are then merged, and the parts freed go to the pieces still above it:
-//! fewer parts within the same tolerance, so cheaper MuJoCo steps. It is CoACD's idea (Wei et
+//! measured as the surface error measures it — times its hull's area), choosing among planes
+//! across the piece's principal and coordinate axes the one whose halves stick out least.
+//! Touching pieces that one part fits within the tolerance are then merged, and the parts freed
+//! go to the pieces still above it: fewer parts within the same tolerance, so cheaper MuJoCo
+//! steps. It is CoACD's idea (Wei et
 //! al. 2022) without its tree search and remeshing, so it costs seconds where CoACD takes
 //! minutes; its error and agreement against CoACD's are in docs/geometry.md.
 
