@@ -326,8 +326,10 @@ mod tests {
     fn a_cuts_decomposition_from_json_is_read_and_checked() {
         let cuts = decomposition_from_json(serde_json::json!({"backend": "cuts", "tolerance_mm": 2.0})).unwrap();
         assert_eq!(cuts, DecompositionParams::Cuts(crate::geometry::decomposition::CutsParams { tolerance_mm: 2.0, ..Default::default() }));
-        let e = decomposition_from_json(serde_json::json!({"backend": "cuts", "tolerance_mm": 0.0})).unwrap_err().to_string();
-        assert!(e.contains("tolerance_mm") && e.contains("must be a positive number of mm"), "{e}");
+        for key in ["tolerance_mm", "max_excess_mm"] {
+            let e = decomposition_from_json(serde_json::json!({"backend": "cuts", key: 0.0})).unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains("must be a positive number of mm"), "{e}");
+        }
         assert!(decomposition_from_json(serde_json::json!({"backend": "cuts", "tolerance": 2.0})).is_err(), "an unknown key is refused");
     }
 

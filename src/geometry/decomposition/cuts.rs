@@ -15,9 +15,9 @@
 //! across the piece's principal and coordinate axes the one whose halves stick out least.
 //! Touching pieces that one part fits within the tolerance are then merged, and the parts freed
 //! go to the pieces still above it: fewer parts within the same tolerance, so cheaper MuJoCo
-//! steps. It is CoACD's idea (Wei et
-//! al. 2022) without its tree search and remeshing, so it costs seconds where CoACD takes
-//! minutes; its error and agreement against CoACD's are in docs/geometry.md.
+//! steps. It is CoACD's idea (Wei et al. 2022) without its tree search and remeshing, so it
+//! costs seconds where CoACD takes minutes; its error and agreement against CoACD's are in
+//! docs/geometry.md.
 
 use anyhow::{Result, bail};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -51,11 +51,10 @@ impl Default for CutsParams {
 
 impl CutsParams {
     pub fn check(&self, prefix: &str) -> Result<(), super::OutOfRange> {
-        if !(self.tolerance_mm.is_finite() && self.tolerance_mm > 0.0) {
-            return Err((format!("{prefix}tolerance_mm"), self.tolerance_mm.to_string(), "must be a positive number of mm"));
-        }
-        if !(self.max_excess_mm.is_finite() && self.max_excess_mm > 0.0) {
-            return Err((format!("{prefix}max_excess_mm"), self.max_excess_mm.to_string(), "must be a positive number of mm"));
+        for (key, mm) in [("tolerance_mm", self.tolerance_mm), ("max_excess_mm", self.max_excess_mm)] {
+            if !(mm.is_finite() && mm > 0.0) {
+                return Err((format!("{prefix}{key}"), mm.to_string(), "must be a positive number of mm"));
+            }
         }
         if self.max_hulls == 0 {
             return Err((format!("{prefix}max_hulls"), "0".into(), "must be at least 1"));
