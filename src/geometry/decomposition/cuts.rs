@@ -78,6 +78,10 @@ const MERGE_ROUNDS: usize = 4;
 const TOUCH_GAP: f64 = 1e-4;
 /// How far outside a part's hull a point of its piece may lie, m.
 const HOLD_SLACK: f64 = 1e-9;
+/// Points tested together against a hull's plane, and the margin by which their box must clear
+/// it, m: far above the rounding of a dot product of metres, far below `HOLD_SLACK`.
+const CLUSTER_POINTS: usize = 16;
+const BOX_ROUNDING: f64 = 1e-12;
 
 type Triangle = [Vector3<f64>; 3];
 
@@ -258,9 +262,36 @@ fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, to
 /// slivers too: where parry's hull of nearly coplanar points folds over and drops points, the
 /// slivers are the faces that show it (skipping those below 1e-18 m², as the surface error does,
 /// let parts through that miss 4–6 mm of two calibration objects).
+///
+/// It is the costliest test of a piece, so the points go in clusters of neighbours: a plane that
+/// a cluster's box lies inside of by more than rounding holds all its points, with the same
+/// answer as testing each of them.
 fn holds(hull: &TriMesh, points: &[[f64; 3]]) -> bool {
     let planes = hull.face_planes(f64::MIN_POSITIVE);
-    points.iter().all(|&p| planes.iter().all(|(n, d)| n.dot(&Vector3::from(p)) - d <= HOLD_SLACK))
+    let inside = |p: &[f64; 3], (n, d): &(Vector3<f64>, f64)| n.dot(&Vector3::from(*p)) - d <= HOLD_SLACK;
+    let mut clustered = points.to_vec();
+    cluster(&mut clustered);
+    clustered.chunks(CLUSTER_POINTS).all(|cluster| {
+        let Bounds { lo, hi } = Bounds::of(cluster);
+        let (centre, half) = ((hi + lo) / 2.0, (hi - lo) / 2.0);
+        planes.iter().all(|plane @ (n, d)| n.dot(&centre) + n.abs().dot(&half) - d <= HOLD_SLACK - BOX_ROUNDING || cluster.iter().all(|p| inside(p, plane)))
+    })
+}
+
+/// Orders `points` so that each run of `CLUSTER_POINTS` is a cluster of neighbours, halving them
+/// across their widest extent at a whole number of runs.
+fn cluster(points: &mut [[f64; 3]]) {
+    let runs = points.len().div_ceil(CLUSTER_POINTS);
+    if runs < 2 {
+        return;
+    }
+    let (lo, hi) = mesh::bounds(points);
+    let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+    let middle = runs / 2 * CLUSTER_POINTS;
+    points.select_nth_unstable_by(middle, |a, b| a[axis].total_cmp(&b[axis]));
+    let (below, above) = points.split_at_mut(middle);
+    cluster(below);
+    cluster(above);
 }
 
 /// A part's axis-aligned bounding box, m.
@@ -424,6 +455,23 @@ mod tests {
         assert!(holds(&hull, &cube.vertices));
         let beyond = [cube.vertices[0][0] * 1.05, cube.vertices[0][1], cube.vertices[0][2]];
         assert!(!holds(&hull, &[beyond]));
+    }
+
+    #[test]
+    fn among_many_points_the_one_beyond_the_slack_is_found_and_one_within_it_passes() {
+        // A bottle's vertices fill many clusters, whose boxes clear most planes.
+        let bottle = shapes::bottle(0.04, 0.2, 0.012);
+        let hull = TriMesh::convex_hull(&bottle.vertices);
+        let mut points = bottle.vertices.clone();
+        assert!(points.len() > 10 * CLUSTER_POINTS && holds(&hull, &points), "{} points", points.len());
+        let radial = |[x, y, _]: &[f64; 3]| (x * x + y * y).sqrt();
+        let [x, y, z] = *hull.vertices.iter().max_by(|a, b| radial(a).total_cmp(&radial(b))).unwrap();
+        let radial = (x * x + y * y).sqrt();
+        let pushed = |by: f64| [x * (1.0 + by / radial), y * (1.0 + by / radial), z];
+        points.insert(points.len() / 2, pushed(0.5 * HOLD_SLACK));
+        assert!(holds(&hull, &points), "within the slack");
+        points.insert(points.len() / 3, pushed(3.0 * HOLD_SLACK));
+        assert!(!holds(&hull, &points), "beyond it");
     }
 
     #[test]
