@@ -11,13 +11,15 @@
 //! exactly the inside/outside of its volume; for an open one (holes, missing caps) it fills the
 //! holes smoothly instead of letting one gap turn the whole mesh inside out. It is evaluated over
 //! a bounding-volume tree with the far-field (dipole) approximation of Barill et al. 2018, so large
-//! scans cost O(log n) per point. Sampling is area-weighted and seeded, so figures repeat.
+//! scans cost O(log n) per point. Sampling is area-weighted and seeded, so figures repeat; the
+//! points are then measured in parallel, on the threads of the rayon pool the call runs in.
 
 use nalgebra::Vector3;
 use parry3d_f64::math::Vector as PVector;
 use parry3d_f64::query::PointQuery;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::mesh::TriMesh;
@@ -110,7 +112,7 @@ pub fn surface_error(mesh: &TriMesh, parts: &[Vec<[f64; 3]>]) -> SurfaceError {
     let part_faces: Vec<(usize, [Vector3<f64>; 3])> =
         parts.iter().enumerate().flat_map(|(k, p)| p.triangles.iter().map(move |t| (k, t.map(|i| p.vertices[i as usize])))).collect();
     let excess: Vec<f64> = sample_triangles(&part_faces, SAMPLES, &mut rng)
-        .into_iter()
+        .into_par_iter()
         .filter(|(k, p)| !parts.iter().enumerate().any(|(j, other)| j != *k && other.outside_by(p) < -INSIDE_TOLERANCE))
         .map(|(_, p)| match &surface {
             Some(s) if winding.at(&p) < 0.5 => s.distance_to_local_point(PVector::new(p.x, p.y, p.z), false),
@@ -119,7 +121,7 @@ pub fn surface_error(mesh: &TriMesh, parts: &[Vec<[f64; 3]>]) -> SurfaceError {
         .collect();
 
     let mesh_faces: Vec<(usize, [Vector3<f64>; 3])> = mesh.triangles.iter().map(|t| (0, t.map(|i| vertices[i as usize]))).collect();
-    let missing: Vec<f64> = sample_triangles(&mesh_faces, SAMPLES, &mut rng).into_iter().map(|(_, p)| distance_to_parts(&parts, &p)).collect();
+    let missing: Vec<f64> = sample_triangles(&mesh_faces, SAMPLES, &mut rng).into_par_iter().map(|(_, p)| distance_to_parts(&parts, &p)).collect();
     SurfaceError { excess: Distances::of(excess), missing: Distances::of(missing), samples: SAMPLES, watertight: mesh.is_watertight() }
 }
 

@@ -4,9 +4,9 @@
 //! the error says how it ended, with the end of what it printed. A backend that returns an error
 //! or panics is answered as a failure ([`Made`]'s `Err`): the same every time for that mesh and
 //! setting, so the parent caches it, unlike a child that was killed. Its memory (V-HACD's voxels,
-//! CoACD's remeshing) is returned when it exits. OpenMP inside it runs on the threads the run
-//! lends it ([`super::CoreLender`]), waiting passively so that threads beyond the free cores do
-//! not spin against the workers that simulate.
+//! CoACD's remeshing) is returned when it exits. OpenMP (CoACD) and rayon (the cuts) inside it
+//! run on the threads the run lends it ([`super::CoreLender`]), OpenMP's waiting passively so
+//! that threads beyond the free cores do not spin against the workers that simulate.
 
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -22,6 +22,7 @@ use crate::geometry::mesh::TriMesh;
 #[derive(Serialize, Deserialize)]
 struct Request {
     params: DecompositionParams,
+    threads: usize,
     vertices: Vec<[f64; 3]>,
     triangles: Vec<[u32; 3]>,
 }
@@ -40,7 +41,7 @@ pub fn decompose(program: &Path, args: &[String], mesh: &TriMesh, params: &Decom
     // Removed when dropped, whatever the worker did.
     let scratch = tempfile::Builder::new().prefix("mjgrasp-decompose-").tempdir().context("cannot create a folder for the decomposition worker")?;
     let (request, response) = (scratch.path().join("request.json"), scratch.path().join("response.json"));
-    let body = Request { params: params.clone(), vertices: mesh.vertices.clone(), triangles: mesh.triangles.clone() };
+    let body = Request { params: params.clone(), threads, vertices: mesh.vertices.clone(), triangles: mesh.triangles.clone() };
     std::fs::write(&request, serde_json::to_vec(&body)?).with_context(|| format!("{}: cannot write", request.display()))?;
     let mut command = Command::new(program);
     command.args(args).arg("decompose-worker").arg("--request").arg(&request).arg("--response").arg(&response);
@@ -85,7 +86,8 @@ pub fn serve(request: &Path, response: &Path) -> Result<()> {
     let request: Request = serde_json::from_slice(&bytes).with_context(|| format!("{}: not a decomposition request", request.display()))?;
     let mesh = TriMesh { vertices: request.vertices, triangles: request.triangles };
     backend_available(&request.params)?;
-    let answer = match catch_unwind(AssertUnwindSafe(|| decompose_and_measure(&mesh, &request.params))) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(request.threads.max(1)).build().context("cannot start the decomposition's threads")?;
+    let answer = match catch_unwind(AssertUnwindSafe(|| pool.install(|| decompose_and_measure(&mesh, &request.params)))) {
         Ok(Ok(parts)) => Response::Parts(parts),
         Ok(Err(e)) => Response::Failed(format!("{e:#}")),
         Err(panic) => Response::Failed(format!("{} panicked: {}", request.params.backend(), crate::panic::message(&panic))),

@@ -18,6 +18,10 @@
 //! steps. It is CoACD's idea (Wei et al. 2022) without its tree search and remeshing, so it
 //! costs seconds where CoACD takes minutes; its error and agreement against CoACD's are in
 //! docs/geometry.md.
+//!
+//! A piece's samples are drawn from a seed of its own hull, so a piece measures the same whoever
+//! measures it and when: the candidate cuts and merges are measured in parallel, on the threads
+//! of the rayon pool the call runs in, and the parts do not depend on how many there are.
 
 use anyhow::{Result, bail};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -26,7 +30,9 @@ use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::TriMeshFlags;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::geometry::mesh::{self, TriMesh};
 use crate::geometry::surface_error::sample_triangles;
@@ -67,9 +73,12 @@ impl CutsParams {
 const MAX_EXCESS_MM: f64 = 3.0;
 /// Points sampled on a candidate part's hull to measure its excess.
 const SAMPLES_PER_PART: usize = 160;
+/// Faces whose centres are measured besides the samples, the widest first.
+const WIDEST_FACES: usize = 16;
 /// Cut positions along each axis, as fractions of the piece's extent.
 const CUT_FRACTIONS: [f64; 3] = [0.3, 0.5, 0.7];
-const SEED: u64 = 0x6375_7473;
+/// Prefixed to a hull's coordinates to seed its samples.
+const SEED_TAG: &[u8] = b"mjgrasp-cuts-samples";
 /// Smaller pieces are slivers of a cut along a face, not parts: 1 mm³.
 const MIN_PART_VOLUME: f64 = 1e-9;
 /// Rounds of cutting and merging; each after the first re-spends what the merges freed.
@@ -125,7 +134,6 @@ impl Tolerance {
 struct Judge {
     winding: Option<WindingNumber>,
     surface: parry3d_f64::shape::TriMesh,
-    rng: ChaCha8Rng,
 }
 
 impl Judge {
@@ -139,13 +147,11 @@ impl Judge {
             bail!("the mesh cannot be indexed for distance queries");
         };
         let winding = (!mesh.is_watertight()).then(|| WindingNumber::new(mesh));
-        Ok(Judge { winding, surface, rng: ChaCha8Rng::seed_from_u64(SEED) })
+        Ok(Judge { winding, surface })
     }
 
-    fn piece(&mut self, triangles: Vec<Triangle>) -> Option<Piece> {
-        let mut points: Vec<[f64; 3]> = triangles.iter().flatten().map(|v| [v.x, v.y, v.z]).collect();
-        points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
-        points.dedup();
+    fn piece(&self, triangles: Vec<Triangle>) -> Option<Piece> {
+        let points = distinct_points(&triangles);
         let hull = TriMesh::convex_hull(&points);
         let faces: Vec<(usize, Triangle)> = hull.triangles.iter().map(|t| (0, t.map(|i| Vector3::from(hull.vertices[i as usize])))).collect();
         let area: f64 = faces.iter().map(|(_, f)| triangle_area(f)).sum();
@@ -157,11 +163,23 @@ impl Judge {
         if !holds(&hull, &points) {
             return None;
         }
-        let mut excess: Vec<f64> = sample_triangles(&faces, SAMPLES_PER_PART, &mut self.rng).iter().map(|(_, p)| self.excess_at(p)).collect();
+        let mut excess: Vec<f64> =
+            sample_triangles(&faces, SAMPLES_PER_PART, &mut samples_rng(&hull.vertices)).iter().map(|(_, p)| self.excess_at(p)).collect();
         excess.sort_by(f64::total_cmp);
         let p95 = excess[(0.95 * excess.len() as f64).ceil() as usize - 1];
-        let worst = excess[excess.len() - 1];
+        let worst = self.widest_faces_excess(&faces).max(excess[excess.len() - 1]);
         Some(Piece { triangles, hull: hull.vertices, excess: p95, worst, area })
+    }
+
+    /// The farthest excess at the centres of the hull's widest faces. A part that spans a
+    /// concavity (a neck inside its shoulders' cone) sticks out most across its widest faces,
+    /// where a few random samples may all miss the spot: these points do not depend on luck.
+    fn widest_faces_excess(&self, faces: &[(usize, Triangle)]) -> f64 {
+        let mut faces: Vec<(f64, &Triangle)> = faces.iter().map(|(_, f)| (triangle_area(f), f)).collect();
+        if faces.len() > WIDEST_FACES {
+            faces.select_nth_unstable_by(WIDEST_FACES, |a, b| b.0.total_cmp(&a.0));
+        }
+        faces.iter().take(WIDEST_FACES).map(|(_, [a, b, c])| self.excess_at(&((a + b + c) / 3.0))).fold(0.0, f64::max)
     }
 
     /// How far `p` lies outside the solid, m (0 inside). The winding number decides inside where
@@ -176,9 +194,34 @@ impl Judge {
     }
 }
 
+/// The triangles' corners, each once, in a fixed order.
+fn distinct_points(triangles: &[Triangle]) -> Vec<[f64; 3]> {
+    let mut points: Vec<[f64; 3]> = triangles.iter().flatten().map(|v| [v.x, v.y, v.z]).collect();
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    points.dedup();
+    points
+}
+
+/// What a part is stored as, to be built again by its hull (MuJoCo, the surface error): its
+/// hull's vertices, or all its piece's points where parry's hull of those vertices folds over
+/// (nearly coplanar ones) and drops some — the piece's points made the hull that held them.
+fn stored_part(piece: Piece) -> Vec<[f64; 3]> {
+    if holds(&TriMesh::convex_hull(&piece.hull), &piece.hull) { piece.hull } else { distinct_points(&piece.triangles) }
+}
+
+/// The random source of a hull's samples, seeded by its vertices.
+fn samples_rng(hull: &[[f64; 3]]) -> ChaCha8Rng {
+    let mut hasher = Sha256::new();
+    hasher.update(SEED_TAG);
+    for c in hull.iter().flatten() {
+        hasher.update(c.to_le_bytes());
+    }
+    ChaCha8Rng::from_seed(hasher.finalize().into())
+}
+
 /// The parts of `mesh`, each a point list whose convex hull is the part.
 pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]>>> {
-    let mut judge = Judge::new(mesh)?;
+    let judge = Judge::new(mesh)?;
     let triangles: Vec<Triangle> = mesh.triangles.iter().map(|t| t.map(|i| Vector3::from(mesh.vertices[i as usize]))).collect();
     let Some(whole) = judge.piece(triangles) else { bail!("the mesh has no solid hull") };
     let tolerance = Tolerance { p95: params.tolerance_mm * 1e-3, worst: params.max_excess_mm * 1e-3 };
@@ -186,19 +229,19 @@ pub fn decompose(mesh: &TriMesh, params: &CutsParams) -> Result<Vec<Vec<[f64; 3]
     // Cutting leaves neighbours that one part would fit as well; merging them frees budget for
     // the pieces still above tolerance, until no merge frees any.
     for _ in 0..MERGE_ROUNDS {
-        pieces = cut(pieces, &mut judge, tolerance, params.max_hulls as usize);
+        pieces = cut(pieces, &judge, tolerance, params.max_hulls as usize);
         let count = pieces.len();
-        pieces = merge(pieces, &mut judge, tolerance);
+        pieces = merge(pieces, &judge, tolerance);
         if pieces.len() == count || pieces.iter().all(|p| tolerance.fits(p)) {
             break;
         }
     }
-    Ok(pieces.into_iter().map(|p| p.hull).collect())
+    Ok(pieces.into_iter().map(stored_part).collect())
 }
 
 /// Cuts the piece that sticks out most, again and again, until every piece is within
 /// `tolerance` or there are `budget` pieces.
-fn cut(mut pending: Vec<Piece>, judge: &mut Judge, tolerance: Tolerance, budget: usize) -> Vec<Piece> {
+fn cut(mut pending: Vec<Piece>, judge: &Judge, tolerance: Tolerance, budget: usize) -> Vec<Piece> {
     let mut done = Vec::new();
     while let Some(worst) = pending.iter().enumerate().max_by(|a, b| tolerance.badness(a.1).total_cmp(&tolerance.badness(b.1))).map(|(k, _)| k) {
         let piece = pending.swap_remove(worst);
@@ -216,7 +259,7 @@ fn cut(mut pending: Vec<Piece>, judge: &mut Judge, tolerance: Tolerance, budget:
 
 /// Joins pairs of touching pieces whose joint part is within `tolerance`, the closest-fitting
 /// pair first, until no pair is.
-fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: Tolerance) -> Vec<Piece> {
+fn merge(pieces: Vec<Piece>, judge: &Judge, tolerance: Tolerance) -> Vec<Piece> {
     let mut live: Vec<Option<(Piece, Bounds)>> = pieces
         .into_iter()
         .map(|p| {
@@ -242,20 +285,17 @@ fn merge(pieces: Vec<Piece>, judge: &mut Judge, tolerance: Tolerance) -> Vec<Pie
 }
 
 /// The joint parts within tolerance of piece `j` with each live piece before it that it touches.
-fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &mut Judge, tolerance: Tolerance) -> Vec<(usize, usize, Piece)> {
+fn joints_with(live: &[Option<(Piece, Bounds)>], j: usize, judge: &Judge, tolerance: Tolerance) -> Vec<(usize, usize, Piece)> {
     let Some((b, b_bounds)) = &live[j] else { return Vec::new() };
-    let mut joints = Vec::new();
-    for (i, entry) in live[..j].iter().enumerate() {
-        let Some((a, a_bounds)) = entry else { continue };
-        if !a_bounds.touches(b_bounds) {
-            continue;
-        }
-        let triangles = a.triangles.iter().chain(&b.triangles).copied().collect();
-        if let Some(joint) = judge.piece(triangles).filter(|p| tolerance.fits(p)) {
-            joints.push((i, j, joint));
-        }
-    }
-    joints
+    live[..j]
+        .par_iter()
+        .enumerate()
+        .filter_map(|(i, entry)| {
+            let (a, _) = entry.as_ref().filter(|(_, a_bounds)| a_bounds.touches(b_bounds))?;
+            let triangles = a.triangles.iter().chain(&b.triangles).copied().collect();
+            judge.piece(triangles).filter(|p| tolerance.fits(p)).map(|joint| (i, j, joint))
+        })
+        .collect()
 }
 
 /// Whether every point lies inside the hull, to `HOLD_SLACK`. Every face with a normal counts,
@@ -313,18 +353,28 @@ impl Bounds {
 }
 
 /// The two pieces of the candidate cut whose parts stick out least in all (overshoot × area).
-fn best_cut(piece: &Piece, judge: &mut Judge, tolerance: Tolerance) -> Option<[Piece; 2]> {
+fn best_cut(piece: &Piece, judge: &Judge, tolerance: Tolerance) -> Option<[Piece; 2]> {
+    let planes: Vec<(Vector3<f64>, f64)> = cut_axes(&piece.triangles)
+        .into_iter()
+        .flat_map(|axis| {
+            let (lo, hi) =
+                piece.triangles.iter().flatten().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)));
+            CUT_FRACTIONS.map(|fraction| (axis, lo + fraction * (hi - lo)))
+        })
+        .collect();
+    let halves: Vec<Option<[Piece; 2]>> = planes
+        .par_iter()
+        .map(|(axis, offset)| {
+            let (below, above) = clip(&piece.triangles, axis, *offset);
+            Some([judge.piece(below)?, judge.piece(above)?])
+        })
+        .collect();
+    // The first of the cheapest, in the planes' order.
     let mut best: Option<(f64, [Piece; 2])> = None;
-    for axis in cut_axes(&piece.triangles) {
-        let (lo, hi) = piece.triangles.iter().flatten().map(|v| v.dot(&axis)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| (lo.min(d), hi.max(d)));
-        for fraction in CUT_FRACTIONS {
-            let offset = lo + fraction * (hi - lo);
-            let (below, above) = clip(&piece.triangles, &axis, offset);
-            let (Some(below), Some(above)) = (judge.piece(below), judge.piece(above)) else { continue };
-            let cost = tolerance.badness(&below) + tolerance.badness(&above);
-            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-                best = Some((cost, [below, above]));
-            }
+    for [below, above] in halves.into_iter().flatten() {
+        let cost = tolerance.badness(&below) + tolerance.badness(&above);
+        if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+            best = Some((cost, [below, above]));
         }
     }
     best.map(|(_, halves)| halves)
@@ -438,12 +488,12 @@ mod tests {
     #[test]
     fn pieces_that_one_part_fits_as_well_are_merged_into_it() {
         let cube = shapes::box_mesh(0.04, 0.05, 0.06);
-        let mut judge = Judge::new(&cube).unwrap();
+        let judge = Judge::new(&cube).unwrap();
         let triangles: Vec<Triangle> = cube.triangles.iter().map(|t| t.map(|i| Vector3::from(cube.vertices[i as usize]))).collect();
         let (below, above) = clip(&triangles, &Vector3::x(), 0.0);
         let (left, right) = clip(&above, &Vector3::y(), 0.0);
         let pieces = [below, left, right].map(|t| judge.piece(t).unwrap()).into();
-        let merged = merge(pieces, &mut judge, Tolerance { p95: 1e-3, worst: 3e-3 });
+        let merged = merge(pieces, &judge, Tolerance { p95: 1e-3, worst: 3e-3 });
         assert_eq!(merged.len(), 1);
         assert!(merged[0].excess < 1e-9 && holds(&TriMesh::convex_hull(&merged[0].hull), &cube.vertices));
     }
@@ -482,6 +532,13 @@ mod tests {
         assert_eq!(parts.len(), 12);
         assert!(surface_error(&mug, &parts).missing.max_mm < 1e-6, "a tight budget leaves excess, never missing surface");
         assert_eq!(parts, decompose(&mug, &params).unwrap());
+    }
+
+    #[test]
+    fn the_parts_do_not_depend_on_the_threads_that_measure_them() {
+        let mug = shapes::mug(0.04, 0.1, 0.004);
+        let on = |threads| rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| decompose(&mug, &CutsParams::default()).unwrap());
+        assert_eq!(on(1), on(3));
     }
 
     #[test]

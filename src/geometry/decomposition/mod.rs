@@ -160,10 +160,10 @@ pub struct Decomposer {
     cores: CoreLender,
 }
 
-/// Threads for a child's backend (CoACD's OpenMP): the run's cores that no other decomposition
-/// of the run holds when it starts, at least one. A run's last objects often decompose alone
-/// while the other workers have nothing left to simulate; CoACD's parts do not depend on its
-/// thread count (docs/geometry.md).
+/// Threads for a child's backend (CoACD's OpenMP, the cuts' rayon): the run's cores that no other
+/// decomposition of the run holds when it starts, at least one. A run's last objects often
+/// decompose alone while the other workers have nothing left to simulate; neither backend's
+/// parts depend on its thread count (docs/geometry.md).
 #[derive(Debug)]
 pub struct CoreLender {
     cores: usize,
@@ -395,9 +395,10 @@ pub fn check_parts(hulls: &[Vec<[f64; 3]>]) -> Result<(), String> {
 
 fn cache_key(mesh: &TriMesh, params: &DecompositionParams) -> String {
     // A backend whose parts change for the same settings gets a new tag: the cuts' second
-    // revision (0.7) merges parts and rejects hulls that drop points.
+    // revision (0.7) merges parts and rejects hulls that drop points; the third (0.11) seeds each
+    // piece's samples from its hull.
     let tag: &[u8] = match params {
-        DecompositionParams::Cuts(_) => b"mjgrasp-hulls-v3-cuts2",
+        DecompositionParams::Cuts(_) => b"mjgrasp-hulls-v3-cuts3",
         _ => b"mjgrasp-hulls-v3",
     };
     mesh.digest(tag, &serde_json::to_vec(params).expect("params serialise"))
