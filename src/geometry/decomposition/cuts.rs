@@ -154,7 +154,8 @@ impl Judge {
         let points = distinct_points(&triangles);
         let hull = TriMesh::convex_hull(&points);
         let faces: Vec<(usize, Triangle)> = hull.triangles.iter().map(|t| (0, t.map(|i| Vector3::from(hull.vertices[i as usize])))).collect();
-        let area: f64 = faces.iter().map(|(_, f)| triangle_area(f)).sum();
+        let areas: Vec<f64> = faces.iter().map(|(_, f)| triangle_area(f)).collect();
+        let area: f64 = areas.iter().sum();
         // A flat piece (a cut along a face of the mesh) makes no solid part.
         if faces.len() < 4 || hull.signed_volume().abs() < MIN_PART_VOLUME {
             return None;
@@ -167,15 +168,15 @@ impl Judge {
             sample_triangles(&faces, SAMPLES_PER_PART, &mut samples_rng(&hull.vertices)).iter().map(|(_, p)| self.excess_at(p)).collect();
         excess.sort_by(f64::total_cmp);
         let p95 = excess[(0.95 * excess.len() as f64).ceil() as usize - 1];
-        let worst = self.widest_faces_excess(&faces).max(excess[excess.len() - 1]);
+        let worst = self.widest_faces_excess(&faces, &areas).max(excess[excess.len() - 1]);
         Some(Piece { triangles, hull: hull.vertices, excess: p95, worst, area })
     }
 
     /// The farthest excess at the centres of the hull's widest faces. A part that spans a
     /// concavity (a neck inside its shoulders' cone) sticks out most across its widest faces,
     /// where a few random samples may all miss the spot: these points do not depend on luck.
-    fn widest_faces_excess(&self, faces: &[(usize, Triangle)]) -> f64 {
-        let mut faces: Vec<(f64, &Triangle)> = faces.iter().map(|(_, f)| (triangle_area(f), f)).collect();
+    fn widest_faces_excess(&self, faces: &[(usize, Triangle)], areas: &[f64]) -> f64 {
+        let mut faces: Vec<(f64, &Triangle)> = areas.iter().copied().zip(faces.iter().map(|(_, f)| f)).collect();
         if faces.len() > WIDEST_FACES {
             faces.select_nth_unstable_by(WIDEST_FACES, |a, b| b.0.total_cmp(&a.0));
         }
