@@ -14,10 +14,11 @@ the false negatives.
   scripts/calibration.py flips runs/cal-v5 runs/cal-v5-dt    # verdicts that differ, grasp by grasp, per class
   scripts/calibration.py geometry runs/cal-v5                # auto's choice per object, and any worse pick
   scripts/calibration.py diagnose runs/cal-v5 [--classes Bowl,Knife,Scissors]   # where they disagree
+  scripts/calibration.py halves runs/cal-v5   # how the recorded split's parts compare with other splits
 
 Hours on 2 cores with the default geometry (`prepare` the sets first, into the cache the runs use).
 """
-import argparse, hashlib, json, math, os, subprocess, sys
+import argparse, hashlib, json, math, os, random, subprocess, sys
 from collections import defaultdict
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -108,14 +109,17 @@ def summary_objects(run, part):
         return json.load(f)["objects"]
 
 
+def confusion_index(record):
+    """Where a labelled record counts in [TP, FN, FP, TN]."""
+    return (0 if record["success"] else 1) if record["label"] else (2 if record["success"] else 3)
+
+
 def counts(run, part):
     """(class -> [TP, FN, FP, TN]) over the labelled records of a run's part."""
     tally = defaultdict(lambda: [0, 0, 0, 0])
     for r in records(run, part):
-        if r.get("label") is None:
-            continue
-        index = (0 if r["success"] else 1) if r["label"] else (2 if r["success"] else 3)
-        tally[r["class"]][index] += 1
+        if r.get("label") is not None:
+            tally[r["class"]][confusion_index(r)] += 1
     return tally
 
 
@@ -235,6 +239,54 @@ def diagnose(runs, classes):
             print(f"| {kind} | " + " | ".join(str(c[f"{kind} {n}"]) for n in columns) + " |")
 
 
+def balanced_accuracy(tallies):
+    tp, fn, fp, tn = (sum(t[i] for t in tallies) for i in range(4))
+    return (tp / (tp + fn) + tn / (tn + fp)) / 2
+
+
+def halves(run, draws, seed):
+    """The recorded split against other splits drawn as `split` draws them (by mesh, per class,
+    half the meshes rounded up to one side), with one run's verdicts on the whole calibration set:
+    how far apart two halves score, and how a half scores, when only the draw differs. With a
+    protocol tuned on the fitting part, the recorded gap also holds what the tuning won there."""
+    per_object = defaultdict(lambda: [0, 0, 0, 0])
+    for part in ("fit", "validation"):
+        for r in records(run, part):
+            if r.get("label") is not None:
+                per_object[r["object"]][confusion_index(r)] += 1
+    if not per_object:
+        sys.exit(f"halves: {run} has no labelled fit or validation records")
+    meshes = defaultdict(lambda: defaultdict(list))
+    for name in per_object:
+        cls, mesh = mesh_of(name + ".h5")
+        meshes[cls][mesh].append(name)
+    recorded = json.load(open(SPLIT))
+    score = lambda names: balanced_accuracy([per_object[n[: -len(".h5")]] for n in names if n[: -len(".h5")] in per_object])
+    fit, validation = score(recorded["fit"]), score(recorded["validation"])
+    rng = random.Random(seed)
+    gaps, scores = [], []
+    for _ in range(draws):
+        sides = ([], [])
+        for cls in sorted(meshes):
+            ids = sorted(meshes[cls])
+            rng.shuffle(ids)
+            for i, mesh in enumerate(ids):
+                sides[0 if i < (len(ids) + 1) // 2 else 1].extend(meshes[cls][mesh])
+        a, b = (balanced_accuracy([per_object[n] for n in side]) for side in sides)
+        gaps.append(a - b)
+        scores += [a, b]
+    gaps.sort()
+    scores.sort()
+    pct = lambda xs, q: xs[min(len(xs) - 1, int(q * len(xs)))]
+    print(f"{run}: {len(per_object)} calibration objects, all together {balanced_accuracy(list(per_object.values())):.3f}")
+    print(f"recorded split: fit {fit:.3f}, validation {validation:.3f}, gap {fit - validation:+.3f}")
+    print(f"{draws} other splits: gap between the halves 2.5 / 50 / 97.5 %: "
+          f"{pct(gaps, 0.025):+.3f} / {pct(gaps, 0.5):+.3f} / {pct(gaps, 0.975):+.3f}; "
+          f"as wide as the recorded one or wider in {100 * sum(abs(g) >= abs(fit - validation) for g in gaps) / draws:.1f} %")
+    print(f"a half scores 2.5 / 50 / 97.5 %: {pct(scores, 0.025):.3f} / {pct(scores, 0.5):.3f} / {pct(scores, 0.975):.3f}; "
+          f"at most the validation part's {validation:.3f} in {100 * sum(s <= validation for s in scores) / len(scores):.1f} %")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -259,6 +311,10 @@ def main():
     d = sub.add_parser("diagnose")
     d.add_argument("runs", nargs="+")
     d.add_argument("--classes", default="Bowl,Knife,Scissors")
+    h = sub.add_parser("halves")
+    h.add_argument("run")
+    h.add_argument("--draws", type=int, default=5000)
+    h.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     if args.command == "split":
         split(args.seed)
@@ -268,6 +324,8 @@ def main():
         flips(args.base, args.other)
     elif args.command == "diagnose":
         diagnose(args.runs, args.classes.split(","))
+    elif args.command == "halves":
+        halves(args.run, args.draws, args.seed)
     elif args.command == "geometry":
         sys.exit(1 if geometry(args.run) else 0)
     else:
