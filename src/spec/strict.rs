@@ -1,6 +1,8 @@
 //! Settings given as JSON (a protocol file or dict, a decomposition dict) read strictly: a key
 //! the layout does not have is an error, not a silently ignored typo. A key is known when the
-//! value read back and written again still has it (the layouts write every field they read).
+//! value read back and written again still has it (the layouts write every field they read), or,
+//! for an optional setting given as `null` (which the layouts leave out when they write it), when
+//! the layout refuses a value of the wrong kind there.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -12,25 +14,78 @@ use super::error::{Setting, SpecError};
 pub fn from_value<T: DeserializeOwned + Serialize>(value: Value, setting: Setting) -> Result<T, SpecError> {
     let parsed: T = serde_json::from_value(value.clone()).map_err(|e| SpecError::Invalid { setting, error: e.into() })?;
     let written = serde_json::to_value(&parsed).map_err(|e| SpecError::Invalid { setting, error: e.into() })?;
-    match unknown_key(&value, &written, "") {
-        Some((key, known)) => Err(SpecError::UnknownKey { setting, file: None, key, known }),
-        None => Ok(parsed),
+    let mut given = value;
+    while let Some((path, known)) = unknown_key(&given, &written, &[]) {
+        if !(is_null_at(&given, &path) && reads::<T>(&given, &path)) {
+            return Err(SpecError::UnknownKey { setting, file: None, key: dotted(&path), known });
+        }
+        // A null optional setting reads as one left out: drop it and look on.
+        remove_at(&mut given, &path);
+    }
+    Ok(parsed)
+}
+
+/// One step into a JSON value.
+#[derive(Debug, Clone)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// The first key of `given` that `written` lacks, as a path, with the keys known there.
+fn unknown_key(given: &Value, written: &Value, path: &[Step]) -> Option<(Vec<Step>, Vec<String>)> {
+    let deeper = |step: Step| [path, &[step]].concat();
+    match (given, written) {
+        (Value::Object(g), Value::Object(w)) => g.iter().find_map(|(key, value)| match w.get(key) {
+            None => Some((deeper(Step::Key(key.clone())), w.keys().cloned().collect())),
+            Some(inner) => unknown_key(value, inner, &deeper(Step::Key(key.clone()))),
+        }),
+        (Value::Array(g), Value::Array(w)) => g.iter().zip(w).enumerate().find_map(|(i, (a, b))| unknown_key(a, b, &deeper(Step::Index(i)))),
+        _ => None,
     }
 }
 
-/// The first key of `given` that `written` lacks, as a dotted path, with the keys known there.
-fn unknown_key(given: &Value, written: &Value, path: &str) -> Option<(String, Vec<String>)> {
-    match (given, written) {
-        (Value::Object(g), Value::Object(w)) => g.iter().find_map(|(key, value)| {
-            let here = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
-            match w.get(key) {
-                None => Some((here, w.keys().cloned().collect())),
-                Some(inner) => unknown_key(value, inner, &here),
-            }
-        }),
-        (Value::Array(g), Value::Array(w)) => g.iter().zip(w).enumerate().find_map(|(i, (a, b))| unknown_key(a, b, &format!("{path}[{i}]"))),
-        _ => None,
+/// Whether `T` reads the key at `path`: it refuses a value there that no setting can take.
+fn reads<T: DeserializeOwned>(given: &Value, path: &[Step]) -> bool {
+    let mut probe = given.clone();
+    if let Some(slot) = at_mut(&mut probe, path) {
+        *slot = serde_json::json!({ "mjgrasp probe": [] });
     }
+    serde_json::from_value::<T>(probe).is_err()
+}
+
+fn at_mut<'a>(value: &'a mut Value, path: &[Step]) -> Option<&'a mut Value> {
+    path.iter().try_fold(value, |v, step| match step {
+        Step::Key(key) => v.get_mut(key.as_str()),
+        Step::Index(i) => v.get_mut(*i),
+    })
+}
+
+fn is_null_at(given: &Value, path: &[Step]) -> bool {
+    let at = path.iter().try_fold(given, |v, step| match step {
+        Step::Key(key) => v.get(key.as_str()),
+        Step::Index(i) => v.get(*i),
+    });
+    at.is_some_and(Value::is_null)
+}
+
+fn remove_at(given: &mut Value, path: &[Step]) {
+    if let Some((Step::Key(key), parent)) = path.split_last()
+        && let Some(Value::Object(map)) = at_mut(given, parent)
+    {
+        map.remove(key);
+    }
+}
+
+fn dotted(path: &[Step]) -> String {
+    path.iter().fold(String::new(), |mut s, step| {
+        match step {
+            Step::Key(key) if s.is_empty() => s.push_str(key),
+            Step::Key(key) => s.push_str(&format!(".{key}")),
+            Step::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+        s
+    })
 }
 
 #[cfg(test)]
@@ -55,5 +110,31 @@ mod tests {
         protocol["physics"]["timestpe"] = serde_json::json!(0.001);
         let e = from_value::<Protocol>(protocol, Setting::Protocol).unwrap_err().to_string();
         assert!(e.contains("\"physics.timestpe\""), "{e}");
+    }
+
+    #[test]
+    fn an_optional_setting_given_as_null_reads_as_left_out() {
+        let mut protocol = serde_json::to_value(Protocol::preset("acronym").unwrap()).unwrap();
+        assert_eq!(protocol["physics"]["max_hull_vertices"], 32, "the preset caps its parts");
+        protocol["physics"]["max_hull_vertices"] = Value::Null;
+        protocol["physics"]["noslip_iterations"] = Value::Null;
+        let read = from_value::<Protocol>(protocol, Setting::Protocol).unwrap();
+        assert_eq!(read.physics.max_hull_vertices, None);
+        assert_eq!(read.physics.noslip_iterations, None);
+    }
+
+    #[test]
+    fn a_misspelt_key_given_as_null_is_still_refused() {
+        let preset = serde_json::to_value(Protocol::preset("acronym").unwrap()).unwrap();
+        for (path, misspelt) in [(&["physics"][..], "max_hull_vertice"), (&["stages", "1"][..], "amplitde")] {
+            let mut protocol = preset.clone();
+            let parent = path.iter().fold(&mut protocol, |v, key| match key.parse::<usize>() {
+                Ok(i) => &mut v[i],
+                Err(_) => &mut v[*key],
+            });
+            parent[misspelt] = Value::Null;
+            let e = from_value::<Protocol>(protocol, Setting::Protocol).unwrap_err().to_string();
+            assert!(e.contains(misspelt), "{e}");
+        }
     }
 }
