@@ -12,6 +12,7 @@ the false negatives.
   scripts/calibration.py run --sample 100 --out runs/cal-v4 [--protocol acronym | --protocol-file F]
   scripts/calibration.py table runs/cal-v4 [runs/cal-v5]   # the tables of finished (or partial) runs
   scripts/calibration.py flips runs/cal-v5 runs/cal-v5-dt    # verdicts that differ, grasp by grasp, per class
+  scripts/calibration.py paired runs/cal-v5 runs/cal-v6      # B − A with a bootstrap interval over objects
   scripts/calibration.py geometry runs/cal-v5                # auto's choice per object, and any worse pick
   scripts/calibration.py diagnose runs/cal-v5 [--classes Bowl,Knife,Scissors]   # where they disagree
   scripts/calibration.py halves runs/cal-v5   # how the recorded split's parts compare with other splits
@@ -172,6 +173,31 @@ def flips(base, other):
             print(f"| {cls} | {n} | {flipped} | {100 * share[0]:.1f} % [{100 * share[1]:.1f}, {100 * share[2]:.1f}] |")
 
 
+def paired(base, other, resamples, seed):
+    """Per part, on the grasps both runs simulated: pooled balanced accuracy of each, the difference
+    with a 95 % interval from a bootstrap over objects (an object's grasps resampled together, as
+    they share its mesh and its labels' quirks), FP : FN and the share of verdicts that differ."""
+    for part in PARTS:
+        a, b = ({(r["object"], r["grasp_index"]): r for r in records(run, part) if r.get("label") is not None} for run in (base, other))
+        common = sorted(a.keys() & b.keys())
+        if not common:
+            continue
+        by_object = defaultdict(lambda: ([0, 0, 0, 0], [0, 0, 0, 0]))
+        for key in common:
+            for tally, run in zip(by_object[key[0]], (a, b)):
+                tally[confusion_index(run[key])] += 1
+        objects = sorted(by_object)
+        score = lambda names, side: balanced_accuracy([by_object[o][side] for o in names])
+        rng = random.Random(seed)
+        diffs = sorted(score(draw, 1) - score(draw, 0) for draw in (rng.choices(objects, k=len(objects)) for _ in range(resamples)))
+        low, high = diffs[int(0.025 * resamples)], diffs[min(resamples - 1, int(0.975 * resamples))]
+        fp_fn = lambda side: ":".join(str(sum(by_object[o][side][i] for o in objects)) for i in (2, 1))
+        flipped = sum(a[k]["success"] != b[k]["success"] for k in common) / len(common)
+        print(f"{part}: n {len(common)}, {base} {score(objects, 0):.3f} (FP:FN {fp_fn(0)}), {other} {score(objects, 1):.3f} "
+              f"({fp_fn(1)}), difference {score(objects, 1) - score(objects, 0):+.3f} [{low:+.3f}, {high:+.3f}], "
+              f"verdicts differ {100 * flipped:.1f} %")
+
+
 def geometry(run):
     """Per part: each object's candidates' excess p95 and the backend `auto` took; an object whose
     parts are not the closest candidate's is flagged (and makes the exit status 1)."""
@@ -306,6 +332,11 @@ def main():
     f = sub.add_parser("flips")
     f.add_argument("base")
     f.add_argument("other")
+    pa = sub.add_parser("paired")
+    pa.add_argument("base")
+    pa.add_argument("other")
+    pa.add_argument("--resamples", type=int, default=2000)
+    pa.add_argument("--seed", type=int, default=0)
     g = sub.add_parser("geometry")
     g.add_argument("run")
     d = sub.add_parser("diagnose")
@@ -324,6 +355,8 @@ def main():
         flips(args.base, args.other)
     elif args.command == "diagnose":
         diagnose(args.runs, args.classes.split(","))
+    elif args.command == "paired":
+        paired(args.base, args.other, args.resamples, args.seed)
     elif args.command == "halves":
         halves(args.run, args.draws, args.seed)
     elif args.command == "geometry":
