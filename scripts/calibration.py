@@ -101,6 +101,11 @@ def records(run, part):
                 yield json.loads(line)
 
 
+def labelled(run, part):
+    """The records of a run's part that carry a FleX label."""
+    return (r for r in records(run, part) if r.get("label") is not None)
+
+
 def summary_objects(run, part):
     """The per-object summaries of one part of a run (none while it is still going)."""
     path = os.path.join(run, part, "summary.json")
@@ -118,9 +123,8 @@ def confusion_index(record):
 def counts(run, part):
     """(class -> [TP, FN, FP, TN]) over the labelled records of a run's part."""
     tally = defaultdict(lambda: [0, 0, 0, 0])
-    for r in records(run, part):
-        if r.get("label") is not None:
-            tally[r["class"]][confusion_index(r)] += 1
+    for r in labelled(run, part):
+        tally[r["class"]][confusion_index(r)] += 1
     return tally
 
 
@@ -178,7 +182,7 @@ def paired(base, other, resamples, seed):
     with a 95 % interval from a bootstrap over objects (an object's grasps resampled together, as
     they share its mesh and its labels' quirks), FP : FN and the share of verdicts that differ."""
     for part in PARTS:
-        a, b = ({(r["object"], r["grasp_index"]): r for r in records(run, part) if r.get("label") is not None} for run in (base, other))
+        a, b = ({(r["object"], r["grasp_index"]): r for r in labelled(run, part)} for run in (base, other))
         common = sorted(a.keys() & b.keys())
         if not common:
             continue
@@ -277,9 +281,8 @@ def halves(run, draws, seed):
     protocol tuned on the fitting part, the recorded gap also holds what the tuning won there."""
     per_object = defaultdict(lambda: [0, 0, 0, 0])
     for part in ("fit", "validation"):
-        for r in records(run, part):
-            if r.get("label") is not None:
-                per_object[r["object"]][confusion_index(r)] += 1
+        for r in labelled(run, part):
+            per_object[r["object"]][confusion_index(r)] += 1
     if not per_object:
         sys.exit(f"halves: {run} has no labelled fit or validation records")
     meshes = defaultdict(lambda: defaultdict(list))
