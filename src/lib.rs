@@ -13,6 +13,7 @@ pub mod demo;
 pub mod export;
 pub mod geometry;
 pub mod inputs;
+pub mod layout;
 pub mod merge;
 pub mod metrics;
 pub mod object;

@@ -50,15 +50,15 @@ pub struct Physics {
     pub object_density: Option<f64>,
     /// Iterations of MuJoCo's constraint solver per step; `None` (left out of the JSON): MuJoCo's
     /// default, 100. A convergence check doubles it (docs/protocol.md).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "crate::layout::unset")]
     pub solver_iterations: Option<u32>,
     /// At most this many vertices on each convex part of the object (MuJoCo's `maxhullvert`):
     /// fewer vertices, a cheaper narrowphase; `None` (left out of the JSON): the parts as they are.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "crate::layout::unset")]
     pub max_hull_vertices: Option<u32>,
     /// Iterations of MuJoCo's no-slip solver after the main one (`noslip_iterations`): friction
     /// that holds a load below μ·N without MuJoCo's soft creep; `None` (left out of the JSON): off.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "crate::layout::unset")]
     pub noslip_iterations: Option<u32>,
 }
 

@@ -1,26 +1,24 @@
 //! Settings given as JSON (a protocol file or dict, a decomposition dict) read strictly: a key
 //! the layout does not have is an error, not a silently ignored typo. A key is known when the
-//! value read back and written again still has it (the layouts write every field they read), or,
-//! for an optional setting given as `null` (which the layouts leave out when they write it), when
-//! the layout refuses a value of the wrong kind there.
+//! value read back and written again still has it: the layouts write every field they read, and
+//! an optional setting that mjgrasp leaves out of its own output when unset
+//! ([`crate::layout::unset`]) is written as `null` here, so that `null` reads as left out and the
+//! known keys are all listed.
 
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
 use super::error::{Setting, SpecError};
+use crate::layout::with_every_key;
 
 /// Reads `value` as a `T`, refusing keys that `T` does not have (at any depth).
 pub fn from_value<T: DeserializeOwned + Serialize>(value: Value, setting: Setting) -> Result<T, SpecError> {
-    let parsed: T = serde_json::from_value(value.clone()).map_err(|e| SpecError::Invalid { setting, error: e.into() })?;
-    let written = serde_json::to_value(&parsed).map_err(|e| SpecError::Invalid { setting, error: e.into() })?;
-    let mut given = value;
-    while let Some((path, known)) = unknown_key(&given, &written, &[]) {
-        if !(is_null_at(&given, &path) && reads::<T>(&given, &path)) {
-            return Err(SpecError::UnknownKey { setting, file: None, key: dotted(&path), known });
-        }
-        // A null optional setting reads as one left out: drop it and look on.
-        remove_at(&mut given, &path);
+    let invalid = |e: serde_json::Error| SpecError::Invalid { setting, error: e.into() };
+    let parsed: T = serde_json::from_value(value.clone()).map_err(invalid)?;
+    let written = with_every_key(|| serde_json::to_value(&parsed)).map_err(invalid)?;
+    if let Some((path, known)) = unknown_key(&value, &written, &[]) {
+        return Err(SpecError::UnknownKey { setting, file: None, key: dotted(&path), known });
     }
     Ok(parsed)
 }
@@ -42,38 +40,6 @@ fn unknown_key(given: &Value, written: &Value, path: &[Step]) -> Option<(Vec<Ste
         }),
         (Value::Array(g), Value::Array(w)) => g.iter().zip(w).enumerate().find_map(|(i, (a, b))| unknown_key(a, b, &deeper(Step::Index(i)))),
         _ => None,
-    }
-}
-
-/// Whether `T` reads the key at `path`: it refuses a value there that no setting can take.
-fn reads<T: DeserializeOwned>(given: &Value, path: &[Step]) -> bool {
-    let mut probe = given.clone();
-    if let Some(slot) = at_mut(&mut probe, path) {
-        *slot = serde_json::json!({ "mjgrasp probe": [] });
-    }
-    serde_json::from_value::<T>(probe).is_err()
-}
-
-fn at_mut<'a>(value: &'a mut Value, path: &[Step]) -> Option<&'a mut Value> {
-    path.iter().try_fold(value, |v, step| match step {
-        Step::Key(key) => v.get_mut(key.as_str()),
-        Step::Index(i) => v.get_mut(*i),
-    })
-}
-
-fn is_null_at(given: &Value, path: &[Step]) -> bool {
-    let at = path.iter().try_fold(given, |v, step| match step {
-        Step::Key(key) => v.get(key.as_str()),
-        Step::Index(i) => v.get(*i),
-    });
-    at.is_some_and(Value::is_null)
-}
-
-fn remove_at(given: &mut Value, path: &[Step]) {
-    if let Some((Step::Key(key), parent)) = path.split_last()
-        && let Some(Value::Object(map)) = at_mut(given, parent)
-    {
-        map.remove(key);
     }
 }
 
@@ -121,6 +87,19 @@ mod tests {
         let read = from_value::<Protocol>(protocol, Setting::Protocol).unwrap();
         assert_eq!(read.physics.max_hull_vertices, None);
         assert_eq!(read.physics.noslip_iterations, None);
+    }
+
+    #[test]
+    fn the_known_keys_include_unset_optional_settings() {
+        let mut protocol = serde_json::to_value(Protocol::preset("acronym").unwrap()).unwrap();
+        assert!(protocol["physics"].get("solver_iterations").is_none(), "mjgrasp's own output leaves unset options out");
+        protocol["physics"]["solver_iteration"] = serde_json::json!(50);
+        let e = from_value::<Protocol>(protocol, Setting::Protocol).unwrap_err();
+        let SpecError::UnknownKey { key, known, .. } = &e else { panic!("{e}") };
+        assert_eq!(key, "physics.solver_iteration");
+        for optional in ["solver_iterations", "noslip_iterations", "max_hull_vertices"] {
+            assert!(known.contains(&optional.to_string()), "{optional} missing from {known:?}");
+        }
     }
 
     #[test]
