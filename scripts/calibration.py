@@ -16,6 +16,7 @@ the false negatives.
   scripts/calibration.py geometry runs/cal-v5                # auto's choice per object, and any worse pick
   scripts/calibration.py diagnose runs/cal-v5 [--classes Bowl,Knife,Scissors]   # where they disagree
   scripts/calibration.py halves runs/cal-v5   # how the recorded split's parts compare with other splits
+  scripts/calibration.py vote RUN RUN RUN     # each run's agreement, and the majority verdict's
 
 Hours on 2 cores with the default geometry (`prepare` the sets first, into the cache the runs use).
 """
@@ -316,6 +317,30 @@ def halves(run, draws, seed):
           f"at most the validation part's {validation:.3f} in {100 * sum(s <= validation for s in scores) / len(scores):.1f} %")
 
 
+def vote(runs):
+    """Per part: each run's balanced accuracy on the labelled grasps all of them simulated, and that
+    of the majority verdict (held when more than half of the runs hold it). Runs on different parts
+    of equal accuracy vote out the verdicts that sub-millimetre details of the parts decide."""
+    if len(runs) % 2 == 0:
+        sys.exit("vote: give an odd number of runs, so that every vote has a majority")
+    for part in PARTS:
+        by_run = [{(r["object"], r["grasp_index"]): r for r in labelled(run, part)} for run in runs]
+        common = set.intersection(*(set(v) for v in by_run))
+        if not common:
+            continue
+        label = {k: by_run[0][k]["label"] for k in common}
+
+        def score(held):
+            tally = [0, 0, 0, 0]
+            for k in common:
+                tally[confusion_index({"success": held(k), "label": label[k]})] += 1
+            return balanced_accuracy([tally])
+
+        singles = [score(lambda k, v=v: v[k]["success"]) for v in by_run]
+        majority = score(lambda k: 2 * sum(v[k]["success"] for v in by_run) > len(runs))
+        print(f"{part}: n {len(common)}, each run " + " ".join(f"{b:.3f}" for b in singles) + f", majority {majority:.3f}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -349,6 +374,8 @@ def main():
     h.add_argument("run")
     h.add_argument("--draws", type=int, default=5000)
     h.add_argument("--seed", type=int, default=0)
+    v = sub.add_parser("vote")
+    v.add_argument("runs", nargs="+")
     args = ap.parse_args()
     if args.command == "split":
         split(args.seed)
@@ -362,6 +389,8 @@ def main():
         paired(args.base, args.other, args.resamples, args.seed)
     elif args.command == "halves":
         halves(args.run, args.draws, args.seed)
+    elif args.command == "vote":
+        vote(args.runs)
     elif args.command == "geometry":
         sys.exit(1 if geometry(args.run) else 0)
     else:
