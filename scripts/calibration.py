@@ -107,6 +107,11 @@ def labelled(run, part):
     return (r for r in records(run, part) if r.get("label") is not None)
 
 
+def labelled_by_grasp(run, part):
+    """((object, grasp index) -> record) of a run's part's labelled records."""
+    return {(r["object"], r["grasp_index"]): r for r in labelled(run, part)}
+
+
 def summary_objects(run, part):
     """The per-object summaries of one part of a run (none while it is still going)."""
     path = os.path.join(run, part, "summary.json")
@@ -183,7 +188,7 @@ def paired(base, other, resamples, seed):
     with a 95 % interval from a bootstrap over objects (an object's grasps resampled together, as
     they share its mesh and its labels' quirks), FP : FN and the share of verdicts that differ."""
     for part in PARTS:
-        a, b = ({(r["object"], r["grasp_index"]): r for r in labelled(run, part)} for run in (base, other))
+        a, b = (labelled_by_grasp(run, part) for run in (base, other))
         common = sorted(a.keys() & b.keys())
         if not common:
             continue
@@ -324,16 +329,15 @@ def vote(runs):
     if len(runs) % 2 == 0:
         sys.exit("vote: give an odd number of runs, so that every vote has a majority")
     for part in PARTS:
-        by_run = [{(r["object"], r["grasp_index"]): r for r in labelled(run, part)} for run in runs]
+        by_run = [labelled_by_grasp(run, part) for run in runs]
         common = set.intersection(*(set(v) for v in by_run))
         if not common:
             continue
-        label = {k: by_run[0][k]["label"] for k in common}
 
         def score(held):
             tally = [0, 0, 0, 0]
             for k in common:
-                tally[confusion_index({"success": held(k), "label": label[k]})] += 1
+                tally[confusion_index({"success": held(k), "label": by_run[0][k]["label"]})] += 1
             return balanced_accuracy([tally])
 
         singles = [score(lambda k, v=v: v[k]["success"]) for v in by_run]
