@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use mjgrasp::engine::EngineKind;
 use mjgrasp::geometry::cache::{HullCache, default_cache_dir};
 use mjgrasp::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
 use mjgrasp::inputs::acronym::read_acronym;
@@ -29,7 +30,7 @@ fn mug() -> (PathBuf, PathBuf) {
 /// (seconds, total steps, seconds spent in grasp analytics) for the first `GRASPS` grasps on
 /// `threads` threads.
 fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u64, f64) {
-    let world = object.world(protocol, &Gripper::default()).expect("scene compiles");
+    let world = object.world(protocol, &Gripper::default(), EngineKind::Mujoco).expect("scene compiles");
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let grasps = &object.source.grasps[..GRASPS.min(object.source.grasps.len())];
     let start = Instant::now();
@@ -38,9 +39,9 @@ fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u6
             .par_iter()
             .enumerate()
             .map_init(
-                || world.new_data(),
-                |data, (i, g)| {
-                    let outcome = run_trial(&world, data, protocol, g, i as u64, u64::MAX);
+                || world.instance(),
+                |engine, (i, g)| {
+                    let outcome = run_trial(engine.as_mut(), protocol, g, i as u64, u64::MAX);
                     (outcome.steps, outcome.analytics_seconds)
                 },
             )

@@ -10,6 +10,7 @@ pub mod atomic;
 pub mod batch;
 pub mod cli;
 pub mod demo;
+pub mod engine;
 pub mod export;
 pub mod geometry;
 pub mod inputs;
@@ -41,5 +42,7 @@ macro_rules! mujoco_version {
 
 /// The MuJoCo version mujoco-rs binds, recorded in every report.
 pub const MUJOCO_VERSION: &str = mujoco_version!();
+/// The rapier version the `rapier` engine links (`rapier3d-f64`, pinned in Cargo.toml).
+pub const RAPIER_VERSION: &str = "0.36.1";
 /// What `mjgrasp --version` prints after the program's name.
 pub const VERSION_LINE: &str = concat!(env!("CARGO_PKG_VERSION"), " (MuJoCo ", mujoco_version!(), ")");

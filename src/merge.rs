@@ -23,8 +23,7 @@ struct ShardOutput {
 impl ShardOutput {
     fn open(dir: &Path) -> Result<Self> {
         let path = dir.join(SUMMARY_FILE);
-        let text = std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read (is the shard finished?)", path.display()))?;
-        let summary: RunSummary = serde_json::from_str(&text).with_context(|| format!("{}: not an mjgrasp summary", path.display()))?;
+        let summary = RunSummary::read(&path).context("is the shard finished?")?;
         let results = dir.join(RESULTS_FILE);
         let file = File::open(&results).with_context(|| format!("{}: cannot open", results.display()))?;
         Ok(ShardOutput { dir: dir.to_path_buf(), summary, lines: BufReader::new(file).lines().peekable() })

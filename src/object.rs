@@ -5,18 +5,17 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::engine::{EngineKind, ObjectWorld};
 use crate::geometry::cache::HullCache;
 use crate::geometry::decomposition::{Candidate, Decomposer, Decomposition};
 use crate::geometry::mass::MassProperties;
 use crate::geometry::mass::{cached_winding_mass_properties, mesh_mass_properties};
 use crate::geometry::mesh::TriMesh;
-use crate::geometry::pose::Pose;
 use crate::geometry::surface_error::SurfaceError;
 use crate::inputs::object::ObjectSource;
 use crate::protocol::Protocol;
+use crate::scene::ObjectModel;
 use crate::scene::gripper::Gripper;
-use crate::scene::{ObjectModel, scene_xml};
-use crate::sim::world::World;
 
 pub struct PreparedObject {
     pub source: ObjectSource,
@@ -72,6 +71,10 @@ pub struct GeometryStats {
     /// How far the parts are from the mesh surface, both ways, mm (absent before 0.2).
     #[serde(default)]
     pub surface_error: Option<SurfaceError>,
+    /// SHA-256 of the convex parts' vertices (16 hex digits): two runs simulated the same
+    /// geometry exactly when their hashes match (absent before 0.12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parts_hash: Option<String>,
 }
 
 impl PreparedObject {
@@ -97,6 +100,7 @@ impl PreparedObject {
             parts_from: decomposed.backend.into(),
             auto_tried: decomposed.tried,
             surface_error: Some(parts.error),
+            parts_hash: Some(hulls.content_hash()),
         };
         Ok(Self { source, mesh, hulls, mass, geometry, timings })
     }
@@ -112,10 +116,9 @@ impl PreparedObject {
         }
     }
 
-    /// Compiles the scene for `protocol` and `gripper` with the hand at the origin (trials move it).
-    pub fn world(&self, protocol: &Protocol, gripper: &Gripper) -> Result<World> {
-        let xml = scene_xml(&self.model(None), protocol, gripper, &Pose::identity());
-        World::from_xml(&xml).with_context(|| format!("object {}", self.source.name))
+    /// The scene for `protocol`, `gripper` and `engine` (crate::engine::ObjectWorld::build).
+    pub fn world(&self, protocol: &Protocol, gripper: &Gripper, engine: EngineKind) -> Result<ObjectWorld> {
+        ObjectWorld::build(&self.model(None), protocol, gripper, engine).with_context(|| format!("object {}", self.source.name))
     }
 }
 

@@ -8,14 +8,14 @@ mod common;
 use std::path::Path;
 
 use common::{mjgrasp, read_jsonl, stderr};
+use mjgrasp::engine::{EngineKind, ObjectWorld};
 use mjgrasp::geometry::decomposition::Decomposition;
 use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
 use mjgrasp::protocol::Protocol;
+use mjgrasp::scene::ObjectModel;
 use mjgrasp::scene::gripper::{Gripper, MODELS};
-use mjgrasp::scene::{ObjectModel, scene_xml};
 use mjgrasp::sim::trial::run_trial;
-use mjgrasp::sim::world::World;
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 fn eval(args: &[&str]) -> std::process::Output {
@@ -97,11 +97,11 @@ fn closed_gap_on_rod(gripper: &Gripper, diameter: f64) -> f64 {
     };
     let mut protocol = Protocol::preset("lift").unwrap();
     protocol.stages.truncate(1);
-    let world = World::from_xml(&scene_xml(&object, &protocol, gripper, &Pose::identity())).unwrap();
+    let mut engine = ObjectWorld::build(&object, &protocol, gripper, EngineKind::Mujoco).unwrap().instance();
     // Approach along world −z, fingers closing along world x, the TCP on the rod's axis.
     let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
-    let grasp = Pose::from_parts(Translation3::new(0.0, 0.0, world.ids.tcp.z), rotation);
-    let outcome = run_trial(&world, &mut world.new_data(), &protocol, &grasp, 0, u64::MAX);
+    let grasp = Pose::from_parts(Translation3::new(0.0, 0.0, engine.layout().tcp.z), rotation);
+    let outcome = run_trial(engine.as_mut(), &protocol, &grasp, 0, u64::MAX);
     assert!(outcome.success, "{}: {outcome:?}", gripper.name());
     outcome.measurements.closed_gap.expect("closed")
 }

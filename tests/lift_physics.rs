@@ -1,42 +1,42 @@
 //! The `lift` protocol against Coulomb friction: a box of mass m and friction μ squeezed with F
 //! per finger stays when m·g < 2μF and slips when m·g > 2μF. The test runs the protocol's own
 //! physics and stages up to the static hold after gravity comes on (the later lift and shake
-//! add their accelerations to g), bisects m, and compares the boundary with 2μF/g.
+//! add their accelerations to g), bisects m, and compares the boundary with 2μF/g — on MuJoCo and
+//! on rapier, the same scene.
 
+use mjgrasp::engine::{EngineKind, ObjectWorld};
 use mjgrasp::geometry::decomposition::Decomposition;
 use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
 use mjgrasp::protocol::{Protocol, Stage};
+use mjgrasp::scene::ObjectModel;
 use mjgrasp::scene::gripper::{Gripper, Named};
-use mjgrasp::scene::{ObjectModel, scene_xml};
 use mjgrasp::sim::trial::{TrialOutcome, run_trial};
-use mjgrasp::sim::world::World;
 use nalgebra::{Matrix3, Vector3};
 
 const HALF: [f64; 3] = [0.02, 0.03, 0.03];
 
-fn box_trial(mass: f64, friction: f64, protocol: &Protocol) -> TrialOutcome {
-    box_trial_with(mass, friction, protocol, &Gripper::default())
+fn box_trial(mass: f64, friction: f64, protocol: &Protocol, engine: EngineKind) -> TrialOutcome {
+    box_trial_with(mass, friction, protocol, &Gripper::default(), engine)
 }
 
-fn box_trial_with(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripper) -> TrialOutcome {
+fn box_trial_with(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripper, engine: EngineKind) -> TrialOutcome {
     let corners: Vec<[f64; 3]> = (0..8).map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] })).collect();
     let [x, y, z] = HALF.map(|h| 2.0 * h);
     let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (mass / 12.0);
     let hulls = Decomposition { hulls: vec![corners] };
     let mass_properties = MassProperties { mass, com: [0.0; 3], inertia };
     let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass_properties, volume: x * y * z, friction, visual_mesh_file: None };
-    let world = World::from_xml(&scene_xml(&object, protocol, gripper, &Pose::identity())).unwrap();
-    let mut data = world.new_data();
+    let mut engine = ObjectWorld::build(&object, protocol, gripper, engine).unwrap().instance();
     // From above (approach −z, so the palm cannot carry the box), fingers closing along x
     // across the 4 cm side, the pads' centre (the TCP) on the box's centre; the Franka's palm
     // bar is then 4 mm above the box, the Robotiq housings farther.
-    let grasp = Pose::new(Vector3::new(0.0, 0.0, world.ids.tcp.z), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
-    run_trial(&world, &mut data, protocol, &grasp, 0, u64::MAX)
+    let grasp = Pose::new(Vector3::new(0.0, 0.0, engine.layout().tcp.z), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
+    run_trial(engine.as_mut(), protocol, &grasp, 0, u64::MAX)
 }
 
-fn box_holds(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripper) -> bool {
-    let outcome = box_trial_with(mass, friction, protocol, gripper);
+fn box_holds(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripper, engine: EngineKind) -> bool {
+    let outcome = box_trial_with(mass, friction, protocol, gripper, engine);
     let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
     assert!(!matches!(stage, Some("sim_error" | "start_penetration" | "nothing_grasped")), "{outcome:?}");
     outcome.success
@@ -52,31 +52,42 @@ fn static_lift(grip_force: f64, hold_time: f64) -> Protocol {
     protocol
 }
 
-fn boundary(friction: f64, grip_force: f64, gripper: &Gripper) -> f64 {
+fn boundary(friction: f64, grip_force: f64, gripper: &Gripper, engine: EngineKind) -> f64 {
     let protocol = static_lift(grip_force, 1.0);
     let predicted = 2.0 * friction * grip_force / 9.81;
     let (mut lo, mut hi) = (0.5 * predicted, 1.5 * predicted);
-    assert!(box_holds(lo, friction, &protocol, gripper), "{}: half the limit mass slips", gripper.name());
-    assert!(!box_holds(hi, friction, &protocol, gripper), "{}: 1.5× the limit mass holds", gripper.name());
+    assert!(box_holds(lo, friction, &protocol, gripper, engine), "{engine} {}: half the limit mass slips", gripper.name());
+    assert!(!box_holds(hi, friction, &protocol, gripper, engine), "{engine} {}: 1.5× the limit mass holds", gripper.name());
     for _ in 0..8 {
         let mid = 0.5 * (lo + hi);
-        if box_holds(mid, friction, &protocol, gripper) { lo = mid } else { hi = mid }
+        if box_holds(mid, friction, &protocol, gripper, engine) { lo = mid } else { hi = mid }
     }
     0.5 * (lo + hi)
 }
 
-#[test]
-fn slip_boundary_matches_coulomb_within_five_percent_for_every_bundled_gripper() {
-    // The Franka at two settings; each Robotiq at a grip force inside its published range.
-    let cases = [(Named::Franka, 0.5, 10.0), (Named::Franka, 1.0, 5.0), (Named::Robotiq2f85, 0.5, 20.0), (Named::Robotiq2f140, 0.5, 20.0)];
-    for (named, friction, force) in cases {
+/// The Franka at two settings; each Robotiq at a grip force inside its published range.
+const SLIP_CASES: [(Named, f64, f64); 4] =
+    [(Named::Franka, 0.5, 10.0), (Named::Franka, 1.0, 5.0), (Named::Robotiq2f85, 0.5, 20.0), (Named::Robotiq2f140, 0.5, 20.0)];
+
+fn slip_boundary_within_five_percent(engine: EngineKind) {
+    for (named, friction, force) in SLIP_CASES {
         let gripper = Gripper::Named(named);
         let predicted = 2.0 * friction * force / 9.81;
-        let simulated = boundary(friction, force, &gripper);
+        let simulated = boundary(friction, force, &gripper, engine);
         let error = (simulated / predicted - 1.0).abs();
-        eprintln!("{}: μ {friction}, F {force} N: slip at m = {simulated:.4} kg, 2μF/g = {predicted:.4} kg ({:.1} %)", gripper.name(), 100.0 * error);
-        assert!(error < 0.05, "{}: boundary {simulated} kg vs {predicted} kg", gripper.name());
+        eprintln!("{engine} {}: μ {friction}, F {force} N: slip at m = {simulated:.4} kg, 2μF/g = {predicted:.4} kg ({:.1} %)", gripper.name(), 100.0 * error);
+        assert!(error < 0.05, "{engine} {}: boundary {simulated} kg vs {predicted} kg", gripper.name());
     }
+}
+
+#[test]
+fn slip_boundary_matches_coulomb_within_five_percent_for_every_bundled_gripper() {
+    slip_boundary_within_five_percent(EngineKind::Mujoco);
+}
+
+#[test]
+fn rapier_slip_boundary_matches_coulomb_within_five_percent_for_every_bundled_gripper() {
+    slip_boundary_within_five_percent(EngineKind::Rapier);
 }
 
 #[test]
@@ -84,11 +95,13 @@ fn a_trial_ends_once_its_object_has_left_the_shut_fingers() {
     // Three times the mass the grip can carry falls out early in the hold, however long it is.
     let (friction, force) = (1.0, 5.0);
     let mass = 3.0 * 2.0 * friction * force / 9.81;
-    let [short, long] = [1.0, 2.0].map(|hold| box_trial(mass, friction, &static_lift(force, hold)));
-    for outcome in [&short, &long] {
-        let failure = outcome.failure.as_ref().expect("the box falls");
-        assert_eq!((failure.stage.as_str(), failure.reason.as_str()), ("hold", "the object left the hand"));
+    for engine in EngineKind::ALL {
+        let [short, long] = [1.0, 2.0].map(|hold| box_trial(mass, friction, &static_lift(force, hold), engine));
+        for outcome in [&short, &long] {
+            let failure = outcome.failure.as_ref().expect("the box falls");
+            assert_eq!((failure.stage.as_str(), failure.reason.as_str()), ("hold", "the object left the hand"), "{engine}");
+        }
+        eprintln!("{engine}: dropped box ends after {} and {} steps", short.steps, long.steps);
+        assert_eq!(short.steps, long.steps, "{engine}");
     }
-    eprintln!("dropped box: ends after {} and {} steps", short.steps, long.steps);
-    assert_eq!(short.steps, long.steps);
 }

@@ -6,7 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{demo_dataset, mjgrasp, stderr};
-use mjgrasp::report::compare::compare;
+use mjgrasp::report::compare::{CompareOptions, compare};
 use mjgrasp::scene::gripper::urdf::read_urdf_gripper;
 
 fn fixture() -> PathBuf {
@@ -30,7 +30,9 @@ fn a_urdf_copy_of_the_franka_hand_gives_the_franka_verdicts() {
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(urdf.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["gripper"]["name"], "two_finger (test fixture)");
     assert!(summary["total"]["success_rate"].as_f64().unwrap() > 0.5);
-    let comparison = compare(&franka, &urdf).unwrap();
+    // Two grippers on purpose: the comparison must be asked to accept that.
+    assert!(compare(&franka, &urdf, CompareOptions::default()).is_err());
+    let comparison = compare(&franka, &urdf, CompareOptions { allow_different: true }).unwrap();
     let agreement = comparison.agreement.unwrap().accuracy;
     eprintln!("URDF gripper vs Franka hand: agreement {agreement:.3} on {} grasps", comparison.matched);
     assert!(agreement >= 0.9, "{}", comparison.human(10));

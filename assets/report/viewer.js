@@ -41,25 +41,36 @@ class Viewer {
     requestAnimationFrame((t) => this.tick(t));
   }
 
-  // Loads replay `index`; resolves when it is in the scene.
+  // Loads replay `index` — with its `pair` (the other run's trial of the same grasp) beside it,
+  // the earlier of the two on the left; resolves when they are in the scene.
   load(index) {
-    const replay = replays[index];
-    return new Promise((resolve, reject) => {
-      this.loader.parse(decode(replay.glb), '', (gltf) => {
-        if (this.loaded) this.scene.remove(this.loaded.root);
-        const root = new THREE.Group();
-        root.add(gltf.scene);
-        this.scene.add(root);
+    const pair = replays[index].pair;
+    const shown = pair === undefined || pair === null ? [index] : [Math.min(index, pair), Math.max(index, pair)];
+    const parse = (i) => new Promise((resolve, reject) => this.loader.parse(decode(replays[i].glb), '', resolve, reject));
+    return Promise.all(shown.map(parse)).then((gltfs) => {
+      if (this.loaded) this.scene.remove(this.loaded.root);
+      const root = new THREE.Group();
+      const trials = gltfs.map((gltf, k) => {
+        const group = new THREE.Group();
+        group.add(gltf.scene);
+        root.add(group);
         const mixer = new THREE.AnimationMixer(gltf.scene);
         const clip = gltf.animations[0];
         mixer.clipAction(clip).play();
-        const info = gltf.scene.userData.mjgrasp;
-        this.loaded = { root, mixer, info, duration: clip.duration, index };
-        this.seek(0);
-        this.frame(root);
-        this.showInfo(replay);
-        resolve();
-      }, reject);
+        return { group, mixer, info: gltf.scene.userData.mjgrasp, duration: clip.duration, replay: replays[shown[k]] };
+      });
+      this.scene.add(root);
+      if (trials.length > 1) {
+        // Side by side: the second trial shifted along x by one and a half of the first's width.
+        trials[0].group.updateMatrixWorld(true);
+        const size = new THREE.Box3().setFromObject(trials[0].group).getSize(new THREE.Vector3());
+        trials[1].group.position.x = 1.5 * Math.max(size.x, size.z, 0.05);
+      }
+      const duration = Math.max(...trials.map((t) => t.duration));
+      this.loaded = { root, trials, info: trials[0].info, duration, index };
+      this.seek(0);
+      this.frame(root);
+      this.showInfo(replays[index]);
     });
   }
 
@@ -81,8 +92,10 @@ class Viewer {
   }
 
   showInfo(replay) {
-    const { info, duration } = this.loaded;
-    $('title').textContent = `${replay.model} · ${replay.object} · grasp ${replay.grasp} · ${replay.why}`;
+    const { info, duration, trials } = this.loaded;
+    $('title').textContent = trials.length > 1
+      ? `${replay.object} · grasp ${replay.grasp} · left ${trials[0].replay.model}: ${trials[0].replay.why} · right ${trials[1].replay.model}: ${trials[1].replay.why}`
+      : `${replay.model} · ${replay.object} · grasp ${replay.grasp} · ${replay.why}`;
     const slider = $('time');
     slider.max = String(duration);
     slider.step = String(1 / info.fps);
@@ -101,8 +114,8 @@ class Viewer {
     }
   }
 
-  stageAt(time) {
-    const stages = this.loaded.info.stages;
+  stageAt(time, info = this.loaded.info) {
+    const stages = info.stages;
     let current = stages[0];
     for (const span of stages) if (span.start <= time + 1e-9) current = span;
     return current;
@@ -110,15 +123,18 @@ class Viewer {
 
   seek(time) {
     if (!this.loaded) return;
-    const { mixer, info, duration } = this.loaded;
+    const { trials, duration } = this.loaded;
     this.time = Math.min(Math.max(time, 0), duration);
-    mixer.setTime(this.time);
+    for (const trial of trials) trial.mixer.setTime(Math.min(this.time, trial.duration));
     $('time').value = String(this.time);
     $('clock').textContent = `${this.time.toFixed(2)} s`;
-    $('stage').textContent = this.stageAt(this.time).stage;
-    const frame = Math.round((this.time / Math.max(duration, 1e-9)) * (info.contacts.length - 1));
-    const [left, right] = info.contacts[frame] ?? [];
-    $("contacts").textContent = left === undefined ? "–" : `${left} left, ${right} right`;
+    const contacts = (trial) => {
+      const frame = Math.round((Math.min(this.time, trial.duration) / Math.max(trial.duration, 1e-9)) * (trial.info.contacts.length - 1));
+      const [left, right] = trial.info.contacts[frame] ?? [];
+      return left === undefined ? '–' : `${left} left, ${right} right`;
+    };
+    $('stage').textContent = trials.map((t) => this.stageAt(Math.min(this.time, t.duration), t.info).stage).join(' | ');
+    $('contacts').textContent = trials.map(contacts).join(' | ');
   }
 
   setPlaying(playing) {
@@ -157,6 +173,17 @@ async function openFromLink(viewer) {
   return viewer.stageAt(viewer.time).stage;
 }
 
+// A link in the page (`<a data-open-replay=3>`) opens that replay.
+function openLinks(viewer) {
+  for (const link of document.querySelectorAll('[data-open-replay]')) {
+    link.addEventListener('click', (e) => {
+      e.preventDefault();
+      viewer.load(Number(link.dataset.openReplay)).then(() => viewer.setPlaying(true));
+      $('viewer').scrollIntoView({ block: 'start' });
+    });
+  }
+}
+
 if (canvas && replays.length > 0) {
   const viewer = new Viewer();
   for (const row of document.querySelectorAll('#replay-list tbody tr')) {
@@ -164,6 +191,7 @@ if (canvas && replays.length > 0) {
     row.addEventListener('click', open);
     row.addEventListener('keydown', (e) => { if (e.key === 'Enter') open(); });
   }
+  openLinks(viewer);
   openFromLink(viewer).then((shown) => {
     if (location.hash) $('viewer').scrollIntoView({ block: 'start' });
     // Two frames later the shown moment is on the canvas.

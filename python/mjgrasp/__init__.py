@@ -179,6 +179,7 @@ def evaluate(
     grasps: Union[None, PathLike, np.ndarray, Sequence[Any]] = None,
     *,
     protocol: Union[str, Mapping[str, Any]] = "lift",
+    engine: str = "mujoco",
     gripper: Optional[str] = None,
     format: Optional[str] = None,
     convention: Optional[str] = None,
@@ -202,6 +203,8 @@ def evaluate(
         grasps: an ``(N, 4, 4)`` float array of gripper poses in the object's frame, or a grasp
             file in ``format``; ``None`` evaluates an ACRONYM file's own grasps.
         protocol: a preset name (:func:`protocol_names`) or a protocol dict (:func:`protocol`).
+        engine: ``"mujoco"`` or ``"rapier"`` (the same scene in rapier, docs/engines.md); another
+            name is a ``ValueError``.
         gripper: ``"franka"``, ``"robotiq-2f-85"``, ``"robotiq-2f-140"`` or a gripper spec path;
             ``None``: the gripper the grasps name (a GraspGen YAML's ``gripper:``, a convention's),
             the Franka hand for ACRONYM's grasps and the ``acronym`` and ``graspldm`` formats
@@ -255,6 +258,7 @@ def evaluate(
                 grasps_file,
                 grasps_array,
                 protocol_json,
+                str(engine),
                 gripper,
                 format,
                 convention,

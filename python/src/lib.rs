@@ -95,7 +95,7 @@ fn nalgebra_matrix(m: &numpy::ndarray::ArrayView2<f64>) -> nalgebra::Matrix4<f64
 
 /// Evaluates one object; returns (record lines, summary JSON). See `mjgrasp.evaluate`.
 #[pyfunction]
-#[pyo3(signature = (object, grasps_file, grasps_array, protocol, gripper, format, convention, threads, seed, sample, dataset, density, decomposition, cache, force_gripper, out, worker, progress))]
+#[pyo3(signature = (object, grasps_file, grasps_array, protocol, engine, gripper, format, convention, threads, seed, sample, dataset, density, decomposition, cache, force_gripper, out, worker, progress))]
 #[allow(clippy::too_many_arguments)]
 fn evaluate(
     py: Python<'_>,
@@ -103,6 +103,7 @@ fn evaluate(
     grasps_file: Option<PathBuf>,
     grasps_array: Option<PyReadonlyArray3<f64>>,
     protocol: &str,
+    engine: &str,
     gripper: Option<String>,
     format: Option<String>,
     convention: Option<String>,
@@ -166,6 +167,7 @@ fn evaluate(
         gripper,
         force_gripper,
         protocol: ProtocolSource::Value(protocol),
+        engine: engine.parse().map_err(|e: anyhow::Error| PyValueError::new_err(format!("engine={engine:?}: {e}")))?,
         decomposition,
         threads,
         seed,

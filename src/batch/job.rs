@@ -10,6 +10,8 @@ use anyhow::Result;
 use rand::SeedableRng;
 
 use crate::batch::{EvalOptions, grasp_seed, resume::Finished, select};
+use crate::engine::mujoco::release_freed_memory;
+use crate::engine::{Engine, ObjectWorld};
 use crate::geometry::decomposition::Decomposer;
 use crate::geometry::pose::Pose;
 use crate::inputs::dataset::object_stem;
@@ -23,7 +25,6 @@ use crate::report::record::{GraspRecord, RecordContext};
 use crate::report::summary::{EmdReport, ObjectError, ObjectSummary, TallyCounter};
 use crate::report::timings::{GraspTiming, ObjectTiming, TimingRow, TimingsWriter};
 use crate::sim::trial::run_trial;
-use crate::sim::world::{Data, World};
 
 /// Records written between two flushes (a killed run loses at most these).
 const WRITE_BATCH: usize = 256;
@@ -37,7 +38,7 @@ pub struct TrialJob<'a> {
 
 /// What the trials of one object share.
 pub struct ObjectWork {
-    world: World,
+    world: ObjectWorld,
     grasps: Vec<Pose>,
     labels: Option<Vec<bool>>,
     scores: Option<Vec<f64>>,
@@ -64,7 +65,7 @@ pub struct Trial {
 impl Job for TrialJob<'_> {
     type Shared = ObjectWork;
     type Info = ObjectDone;
-    type Worker = Data;
+    type Worker = Box<dyn Engine>;
     type Output = Trial;
 
     fn prepare(&self, index: usize) -> Result<Prepared<ObjectWork, ObjectDone>> {
@@ -83,8 +84,8 @@ impl Job for TrialJob<'_> {
         let object = PreparedObject::load(source, self.decomposer)?;
         let read_seconds = started.elapsed().as_secs_f64() - object.timings.decomposition_seconds;
         let compile_started = Instant::now();
-        let world = object.world(&options.protocol, &options.gripper.gripper)?;
-        crate::sim::world::release_freed_memory();
+        let world = object.world(&options.protocol, &options.gripper.gripper, options.engine)?;
+        release_freed_memory();
         let compile_seconds = compile_started.elapsed().as_secs_f64();
         let evaluated: Vec<Pose> = selected.iter().map(|&i| object.source.grasps[i]).collect();
         let emd = (!dataset_good.is_empty()).then(|| emd_report(&evaluated, &dataset_good, options, &name)).transpose()?;
@@ -103,6 +104,7 @@ impl Job for TrialJob<'_> {
             protocol_version: options.protocol_id.version,
             protocol_hash: options.protocol_id.record_hash(),
             seed: options.seed,
+            engine: options.engine.info(),
         };
         let items = todo.len();
         let PreparedObject { source, geometry, .. } = object;
@@ -110,17 +112,17 @@ impl Job for TrialJob<'_> {
         Ok(Prepared { shared: work, info: ObjectDone { name, class, geometry, emd, timing }, items })
     }
 
-    fn worker(&self, work: &ObjectWork) -> Data {
-        crate::sim::world::release_freed_memory();
-        work.world.new_data()
+    fn worker(&self, work: &ObjectWork) -> Box<dyn Engine> {
+        release_freed_memory();
+        work.world.instance()
     }
 
-    fn run(&self, work: &ObjectWork, data: &mut Data, item: usize) -> Trial {
+    fn run(&self, work: &ObjectWork, engine: &mut Box<dyn Engine>, item: usize) -> Trial {
         let options = self.options;
         let i = work.todo[item];
         let seed = grasp_seed(options.seed, &work.context.object, i);
         let started = Instant::now();
-        let outcome = run_trial(&work.world, data, &options.protocol, &work.grasps[i], seed, options.step_budget);
+        let outcome = run_trial(engine.as_mut(), &options.protocol, &work.grasps[i], seed, options.step_budget);
         let seconds = started.elapsed().as_secs_f64();
         let score = work.scores.as_ref().map(|s| s[i]);
         let record = GraspRecord::from_outcome(outcome, &work.context, i, work.labels.as_ref().map(|l| l[i]), score);

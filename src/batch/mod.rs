@@ -1,6 +1,6 @@
 //! Batch evaluation: every (object, grasp) of a run on one [`crate::pipeline`] — objects prepared
-//! ahead and concurrently with other objects' trials, one `MjData` per worker over each object's
-//! shared `MjModel`. Records are written in input order as they come and counted as they are
+//! ahead and concurrently with other objects' trials, one engine instance per worker over each
+//! object's shared compiled scene (crate::engine). Records are written in input order as they come and counted as they are
 //! written, so the output does not depend on the thread count, memory does not grow with the run,
 //! and a killed run resumes where it stopped.
 
@@ -14,6 +14,7 @@ use anyhow::{Context, Result, bail};
 use rand::SeedableRng;
 use rand::seq::index::sample;
 
+use crate::engine::EngineKind;
 use crate::geometry::cache::HullCache;
 use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
 use crate::inputs::dataset::object_stem;
@@ -47,6 +48,8 @@ pub struct EvalOptions {
     pub protocol_id: ProtocolId,
     /// The hand, and why it judges these grasps.
     pub gripper: ChosenGripper,
+    /// The physics engine every trial runs on.
+    pub engine: EngineKind,
     pub threads: usize,
     pub seed: u64,
     /// At most this many grasps per object, a seeded random subset in input order.
@@ -124,6 +127,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         schema: crate::report::summary::SUMMARY_SCHEMA.into(),
         mjgrasp_version: crate::VERSION.into(),
         mujoco_version: crate::MUJOCO_VERSION.into(),
+        engine: Some(crate::report::summary::EngineSummary::of(options.engine, &options.protocol)),
         seed: options.seed,
         protocol: options.protocol.clone(),
         protocol_id: Some(options.protocol_id.clone()),

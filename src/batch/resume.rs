@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 
 use crate::batch::EvalOptions;
+use crate::engine::EngineKind;
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::conventions::FrameConvention;
 use crate::metrics::emd::EmdParams;
@@ -43,15 +44,17 @@ impl Finished {
 fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result<()> {
     let id = &options.protocol_id;
     let same_protocol = r.protocol == id.record_name() && r.protocol_version == id.version && r.protocol_hash == id.record_hash();
-    if !same_protocol || r.seed != options.seed || r.mjgrasp_version != crate::VERSION {
+    if !same_protocol || r.seed != options.seed || r.mjgrasp_version != crate::VERSION || r.engine != options.engine.info() {
         bail!(
-            "{}: holds results of another run (protocol {} v{}, seed {}, mjgrasp {}); resume with the same settings and \
-             mjgrasp version or choose a new --out",
+            "{}: holds results of another run (protocol {} v{}, seed {}, mjgrasp {}, engine {} {}); resume with the same \
+             settings and mjgrasp version or choose a new --out",
             path.display(),
             r.protocol,
             r.protocol_version,
             r.seed,
-            r.mjgrasp_version
+            r.mjgrasp_version,
+            r.engine.name,
+            r.engine.version
         );
     }
     Ok(())
@@ -62,6 +65,9 @@ fn check_same_run(r: &GraspRecord, options: &EvalOptions, path: &Path) -> Result
 pub struct RunSettings {
     pub protocol: Protocol,
     pub gripper: GripperInfo,
+    /// Absent in runs before 0.12, which all ran on MuJoCo.
+    #[serde(default)]
+    pub engine: EngineKind,
     pub seed: u64,
     pub sample: Option<usize>,
     pub step_budget: u64,
@@ -79,6 +85,7 @@ impl RunSettings {
         RunSettings {
             protocol: o.protocol.clone(),
             gripper: o.gripper.info(),
+            engine: o.engine,
             seed: o.seed,
             sample: o.sample,
             step_budget: o.step_budget,
@@ -112,7 +119,11 @@ impl RunSettings {
         match std::fs::read(path) {
             Ok(bytes) => {
                 let earlier: serde_json::Value = serde_json::from_slice(&bytes).with_context(|| format!("{}: unreadable run settings", path.display()))?;
-                let differing: Vec<&String> = json.as_object().expect("a struct").iter().filter(|(k, v)| earlier.get(*k) != Some(v)).map(|(k, _)| k).collect();
+                // A run before 0.12 wrote no engine: it ran on MuJoCo.
+                let default_engine = serde_json::to_value(EngineKind::default())?;
+                let earlier_value = |k: &str| earlier.get(k).or(if k == "engine" { Some(&default_engine) } else { None });
+                let differing: Vec<&String> =
+                    json.as_object().expect("a struct").iter().filter(|(k, v)| earlier_value(k) != Some(*v)).map(|(k, _)| k).collect();
                 if !differing.is_empty() {
                     bail!(
                         "{}: this folder holds a run with other settings ({}); resume with the same command or choose a new --out",

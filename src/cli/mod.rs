@@ -25,7 +25,7 @@ use crate::report::plots::{PlotData, SvgPlot, svg_plots, write_plots};
 use crate::report::summary::RunSummary;
 use crate::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
 
-use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, HtmlArgs, HullsArgs, PrepareArgs, ReplayArgs, SceneArgs, default_threads};
+use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, ExportSceneArgs, HtmlArgs, HullsArgs, PrepareArgs, ReplayArgs, SceneArgs, default_threads};
 
 /// Writes to stdout; a closed pipe (`mjgrasp … | head`) ends the program quietly instead of panicking.
 fn write_stdout(args: std::fmt::Arguments) {
@@ -74,6 +74,7 @@ fn eval(args: EvalArgs, worker: &Isolation) -> Result<Outcome> {
         gripper: args.gripper.gripper,
         force_gripper: args.gripper.force_gripper,
         protocol: args.protocol_file.map_or(ProtocolSource::Preset(args.protocol), ProtocolSource::File),
+        engine: args.engine.parse()?,
         decomposition: decomposition(&args.decomposition)?,
         threads: Some(args.threads),
         seed: args.seed,
@@ -282,6 +283,35 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path, html: &HtmlArg
     Ok(outcome.and(page))
 }
 
+#[allow(clippy::too_many_arguments)]
+fn compare(
+    a: &Path,
+    b: &Path,
+    json: Option<PathBuf>,
+    list: usize,
+    allow_different: bool,
+    html: Option<(PathBuf, usize)>,
+    cache: Option<PathBuf>,
+    worker: &Isolation,
+) -> Result<Outcome> {
+    use crate::replay::compare_page as page;
+    use crate::report::compare::{CompareOptions, compare_sides, read_side};
+    let (a, b) = (read_side(a)?, read_side(b)?);
+    let comparison = compare_sides(&a, &b, CompareOptions { allow_different })?;
+    out!("{}", comparison.human(list));
+    if let Some(path) = json {
+        std::fs::write(&path, serde_json::to_vec_pretty(&comparison)?).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    let Some((out, replays)) = html else { return Ok(Outcome::Complete) };
+    let request = page::ComparePageRequest { comparison: &comparison, a: &a, b: &b, out: &out, replays, cache };
+    let written = page::write_compare_page(&request, worker)?;
+    for note in &written.notes {
+        eprintln!("mjgrasp: {note}");
+    }
+    outln!("page: {} ({} replays, {:.1} MB)", out.display(), written.replays, written.bytes as f64 / 1e6);
+    Ok(Outcome::Complete)
+}
+
 fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
     use crate::export::{SceneRequest, export_scene};
     let (dataset, _) = resolve_objects(args.dataset, vec![args.object.clone()])?;
@@ -294,6 +324,32 @@ fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
     let protocol = hand.runs(protocol(&args.protocol)?);
     let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache, worker, crate::spec::threads(None)?)?)?;
     outln!("{}", written.display());
+    Ok(Outcome::Complete)
+}
+
+fn export_scene(args: ExportSceneArgs, worker: &Isolation) -> Result<Outcome> {
+    use crate::export::neutral::{ExportRequest, export_neutral_scene};
+    let scene = args.scene;
+    let (dataset, _) = resolve_objects(scene.dataset, vec![scene.object.clone()])?;
+    let grasps = match &scene.grasps {
+        Some(file) => Some(GraspSets::for_object(&scene.object, file.clone(), grasp_format(file, scene.format)?, scene.convention.as_deref())?),
+        None => None,
+    };
+    let hand = choose_gripper(scene.gripper.as_deref(), grasps.as_ref(), true)?.gripper;
+    let protocol = hand.runs(protocol(&scene.protocol)?);
+    let request = ExportRequest {
+        object: &scene.object,
+        dataset: &dataset,
+        grasps: grasps.as_ref(),
+        sample: args.sample,
+        seed: args.seed,
+        density: crate::geometry::mass::ACRONYM_DENSITY,
+        step_budget: crate::batch::DEFAULT_STEP_BUDGET,
+        engine: args.engine.parse()?,
+    };
+    let decomposer = decomposer(&scene.decomposition, scene.cache, worker, crate::spec::threads(None)?)?;
+    let (path, count) = export_neutral_scene(&request, &protocol, &hand, &scene.out, &decomposer)?;
+    outln!("{} ({count} trials)", path.display());
     Ok(Outcome::Complete)
 }
 
@@ -346,6 +402,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
         }
         Command::Schedule { run, workers, objects } => schedule(&run, &workers, objects),
         Command::Scene(args) => scene(args, worker),
+        Command::ExportScene(args) => export_scene(args, worker),
         Command::Replay(args) => replay(args, worker),
         Command::Demo { out, grasps, seed, models } => demo(&out, grasps, seed, models),
         Command::Merge { shards, out } => {
@@ -355,13 +412,8 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
             Ok(summary.outcome())
         }
         Command::Report { models, runs, out, html, cache } => report(models, runs, &out, &html, cache, worker),
-        Command::Compare { a, b, json, list } => {
-            let comparison = crate::report::compare::compare(&a, &b)?;
-            out!("{}", comparison.human(list));
-            if let Some(path) = json {
-                std::fs::write(&path, serde_json::to_vec_pretty(&comparison)?).with_context(|| format!("{}: cannot write", path.display()))?;
-            }
-            Ok(Outcome::Complete)
+        Command::Compare { a, b, json, list, allow_different, html, replays, cache } => {
+            compare(&a, &b, json, list, allow_different, html.map(|out| (out, replays)), cache, worker)
         }
         Command::Protocol { name } => {
             outln!("{}", serde_json::to_string_pretty(&protocol(&name)?)?);

@@ -38,6 +38,10 @@ pub enum Command {
     },
     /// Write a self-contained MJCF of one trial, to open in MuJoCo's viewer.
     Scene(SceneArgs),
+    /// Write one object's trials for another engine: scene.json (the engine-neutral world, the
+    /// protocol, each grasp's start pose, seed and verdict), the mesh and convex parts as OBJ, and
+    /// each trial's commands as CSV (docs/engines.md).
+    ExportScene(ExportSceneArgs),
     /// Simulate one recorded trial again (the run's protocol, gripper, seed and geometry), check
     /// its verdict against the record, and write its trajectory as an animated glTF (.glb).
     Replay(ReplayArgs),
@@ -92,7 +96,9 @@ pub enum Command {
         #[arg(long)]
         cache: Option<PathBuf>,
     },
-    /// Compare two result files (or output folders) grasp by grasp.
+    /// Compare two runs grasp by grasp: output folders, records files, or another engine's
+    /// verdicts as JSONL or CSV (docs/schema.md). Runs of different geometry or grippers are
+    /// refused unless --allow-different.
     Compare {
         a: PathBuf,
         b: PathBuf,
@@ -102,6 +108,20 @@ pub enum Command {
         /// Disagreements listed on the terminal.
         #[arg(long, default_value_t = 20)]
         list: usize,
+        /// Compare runs whose grippers or convex parts differ (a disagreement then mixes the
+        /// engines with the scenes).
+        #[arg(long)]
+        allow_different: bool,
+        /// Also write the comparison as one offline HTML page, with the first disagreeing grasps
+        /// replayed in each run that is a local output folder, side by side.
+        #[arg(long, value_name = "FILE")]
+        html: Option<PathBuf>,
+        /// Disagreeing grasps replayed on the page.
+        #[arg(long, value_name = "N", default_value_t = 8, requires = "html")]
+        replays: usize,
+        /// Decomposition cache the replays read [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
+        #[arg(long)]
+        cache: Option<PathBuf>,
     },
     /// Print a protocol's parameters as JSON.
     Protocol {
@@ -139,6 +159,9 @@ pub struct EvalArgs {
     /// A protocol file (JSON, as `mjgrasp protocol NAME` prints it) instead of a preset.
     #[arg(long, value_name = "FILE", conflicts_with = "protocol")]
     pub protocol_file: Option<PathBuf>,
+    /// Physics engine: MuJoCo, or rapier on the same scene (docs/engines.md).
+    #[arg(long, default_value = "mujoco", value_parser = ["mujoco", "rapier"])]
+    pub engine: String,
     /// Worker threads (results do not depend on it).
     #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
@@ -403,6 +426,21 @@ pub struct PrepareArgs {
     pub decomposition: DecompositionArgs,
     /// ACRONYM files to prepare [default: all grasps/*.h5 under --dataset].
     pub objects: Vec<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct ExportSceneArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Export a seeded subset of N grasps, the ones `eval --sample N --seed` evaluates
+    /// [default: every grasp; each trial's commands are a CSV of about 0.2 MB].
+    #[arg(long, value_name = "N")]
+    pub sample: Option<usize>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The engine whose trials issue the commands and verdicts in the export.
+    #[arg(long, default_value = "mujoco", value_parser = ["mujoco", "rapier"])]
+    pub engine: String,
 }
 
 #[derive(clap::Args)]

@@ -5,6 +5,7 @@
 //! se3dif v3: the rounded fingertips; acronym v4: its softer first touch and 3 Hz shakes).
 
 pub mod physics;
+pub mod rapier;
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -12,6 +13,7 @@ use sha2::{Digest, Sha256};
 use crate::metrics::grasp_matrix::MatrixForm;
 use crate::metrics::quality::{ContactSource, QualityParams, TorqueLength};
 use crate::protocol::physics::{Cone, FingerDrive, Physics};
+use crate::protocol::rapier::RapierPhysics;
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Protocol {
@@ -37,6 +39,9 @@ pub struct Protocol {
     /// Range [min, max] of the per-grasp scale k ~ U[min, max] of the `*_per_k` parameters.
     #[serde(default)]
     pub perturbation_scale: Option<[f64; 2]>,
+    /// rapier's own values for `--engine rapier`; left out: [`RapierPhysics::calibrated`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rapier: Option<RapierPhysics>,
 }
 
 /// One phase of a trial. Durations in seconds, distances in metres, angles in radians; axes are
@@ -331,6 +336,7 @@ fn acronym() -> Protocol {
         quality: None,
         robustness: Vec::new(),
         perturbation_scale: None,
+        rapier: Some(RapierPhysics::calibrated()),
     }
 }
 
@@ -380,6 +386,7 @@ fn lift() -> Protocol {
         quality: None,
         robustness: Vec::new(),
         perturbation_scale: None,
+        rapier: Some(RapierPhysics::calibrated()),
     }
 }
 
@@ -431,6 +438,7 @@ fn se3dif() -> Protocol {
         quality: None,
         robustness: Vec::new(),
         perturbation_scale: None,
+        rapier: Some(RapierPhysics::calibrated()),
     }
 }
 

@@ -3,6 +3,7 @@
 //! record, and its trajectory — object, hand and finger poses at a fixed rate through every
 //! stage, with the stage boundaries and contacts — written as an animated glTF binary ([`glb`]).
 
+pub mod compare_page;
 pub mod glb;
 pub mod page;
 
@@ -65,11 +66,13 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
     let cache = HullCache::new(request.cache.clone().or_else(crate::geometry::cache::default_cache_dir));
     let decomposer = Decomposer::new(settings.decomposition.clone(), worker.clone(), cache, crate::spec::threads(None)?);
     let object = PreparedObject::load(loaded.source, &decomposer)?;
-    let world = object.world(&settings.protocol, &gripper)?;
-    let mut data = world.new_data();
+    // Re-simulated in the run's own engine.
+    let world = object.world(&settings.protocol, &gripper, settings.engine)?;
+    let mut engine = world.instance();
+    let open_width = engine.layout().open_width;
     let every = (1.0 / (request.fps * settings.protocol.physics.control_dt())).round().max(1.0) as u64;
     let seed = grasp_seed(settings.seed, &stem, request.grasp);
-    let (outcome, frames) = run_trial_traced(&world, &mut data, &settings.protocol, &pose, seed, settings.step_budget, every);
+    let (outcome, frames) = run_trial_traced(engine.as_mut(), &settings.protocol, &pose, seed, settings.step_budget, every);
     let replayed_stage = outcome.failure.as_ref().map(|f| f.stage.clone());
     if outcome.success != record.success || replayed_stage != record.failed_stage {
         bail!(
@@ -79,13 +82,14 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
             verdict(record.success, &record.failed_stage)
         );
     }
-    let parts = parts(&object.mesh, &gripper, world.open_width, &frames);
+    let parts = parts(&object.mesh, &gripper, open_width, &frames);
     let times: Vec<f64> = frames.iter().map(|f| f.time).collect();
     let extras = json!({ "mjgrasp": {
         "object": stem,
         "grasp_index": request.grasp,
         "protocol": record.protocol,
         "protocol_version": record.protocol_version,
+        "engine": record.engine,
         "success": record.success,
         "failed_stage": record.failed_stage,
         "reason": record.reason,

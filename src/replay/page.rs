@@ -122,16 +122,16 @@ pub fn write_page(request: &PageRequest, worker: &Isolation) -> Result<PageWritt
 }
 
 /// Where a model's replays go and what they are made from.
-struct ReplaySet<'a> {
-    model: &'a str,
-    run: &'a Path,
-    summary: &'a RunSummary,
-    chosen: Vec<Chosen>,
+pub(crate) struct ReplaySet<'a> {
+    pub model: &'a str,
+    pub run: &'a Path,
+    pub summary: &'a RunSummary,
+    pub chosen: Vec<Chosen>,
 }
 
 /// Replays every chosen trial into `out/<model>/` (in parallel), each checked against its
 /// record; returns the page's replays and a note for each one that could not be made.
-fn replay_sets(sets: &[ReplaySet], out: &Path, cache: Option<PathBuf>, worker: &Isolation) -> (Vec<PageReplay>, Vec<String>) {
+pub(crate) fn replay_sets(sets: &[ReplaySet], out: &Path, cache: Option<PathBuf>, worker: &Isolation) -> (Vec<PageReplay>, Vec<String>) {
     let jobs: Vec<(&ReplaySet, &Chosen)> = sets.iter().flat_map(|set| set.chosen.iter().map(move |c| (set, c))).collect();
     let results: Vec<Result<PageReplay>> = jobs.par_iter().map(|(set, chosen)| replay_one(set, chosen, out, cache.clone(), worker)).collect();
     let mut replays = Vec::new();
@@ -175,6 +175,7 @@ fn replay_one(set: &ReplaySet, chosen: &Chosen, out: &Path, cache: Option<PathBu
         reason: record.reason.clone(),
         label: record.label,
         glb: PageReplay::glb_base64(&bytes),
+        pair: None,
     })
 }
 

@@ -44,6 +44,9 @@ pub struct PageReplay {
     pub label: Option<bool>,
     /// The `.glb`, base64.
     pub glb: String,
+    /// The replay shown beside this one (the other run's trial of the same grasp).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pair: Option<usize>,
 }
 
 impl PageReplay {
@@ -66,28 +69,40 @@ pub struct Page<'a> {
 /// The page's HTML.
 pub fn render(page: &Page) -> String {
     let mut html = String::with_capacity(2 << 20);
+    open_page(&mut html, "mjgrasp report", &page.table.caption);
+    models_section(&mut html, page.table);
+    replays_section(&mut html, page.replays, page.replay_notes);
+    plots_section(&mut html, page.plots);
+    objects_section(&mut html, &page.runs);
+    close_page(&mut html, page.replays);
+    html
+}
+
+/// The head (style, error collector, import map) and the page's title and caption.
+pub(crate) fn open_page(html: &mut String, title: &str, caption: &str) {
     let _ = write!(
         html,
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>mjgrasp report</title>\n<style>\n{STYLE}</style>\n<script>\n{ERRORS_SCRIPT}</script>\n<script type=\"importmap\">\n{}\n</script>\n</head>\n<body>\n",
+         <title>{}</title>\n<style>\n{STYLE}</style>\n<script>\n{ERRORS_SCRIPT}</script>\n<script type=\"importmap\">\n{}\n</script>\n</head>\n<body>\n",
+        escape(title),
         import_map()
     );
-    let _ = write!(html, "<header>\n<h1>mjgrasp report</h1>\n<p class=\"caption\">{}</p>\n</header>\n", escape(&page.table.caption));
-    models_section(&mut html, page.table);
-    replays_section(&mut html, page);
-    plots_section(&mut html, page.plots);
-    objects_section(&mut html, &page.runs);
-    let replays = serde_json::to_string(page.replays).expect("replays serialise");
+    let _ = write!(html, "<header>\n<h1>{}</h1>\n<p class=\"caption\">{}</p>\n</header>\n", escape(title), escape(caption));
+}
+
+/// The footer, the replays' data and the scripts that sort tables and drive the viewer.
+pub(crate) fn close_page(html: &mut String, replays: &[PageReplay]) {
+    let replays = serde_json::to_string(replays).expect("replays serialise");
     let _ = write!(
         html,
-        "<footer>Written by mjgrasp {} (MuJoCo {}); viewer: three.js {}.</footer>\n\
+        "<footer>Written by mjgrasp {} (MuJoCo {}, rapier {}); viewer: three.js {}.</footer>\n\
          <script type=\"application/json\" id=\"mjgrasp-replays\">{}</script>\n<script>\n{TABLES_SCRIPT}</script>\n<script type=\"module\">\n{VIEWER_SCRIPT}</script>\n</body>\n</html>\n",
         crate::VERSION,
         crate::MUJOCO_VERSION,
+        crate::RAPIER_VERSION,
         THREE_VERSION.trim(),
         script_safe(&replays)
     );
-    html
 }
 
 /// The import map that resolves the viewer's imports to the inlined modules.
@@ -122,11 +137,12 @@ fn models_section(html: &mut String, table: &Table) {
     html.push_str("</section>\n");
 }
 
-fn replays_section(html: &mut String, page: &Page) {
+/// The viewer and the list of replays it shows (a replay with a `pair` is shown beside it).
+pub(crate) fn replays_section(html: &mut String, replays: &[PageReplay], replay_notes: &[String]) {
     html.push_str("<section id=\"replays\">\n<h2>Replays</h2>\n");
-    if page.replays.is_empty() {
+    if replays.is_empty() {
         html.push_str("<p class=\"note\">No replay on this page.</p>\n");
-        notes(html, page.replay_notes);
+        notes(html, replay_notes);
         html.push_str("</section>\n");
         return;
     }
@@ -140,7 +156,7 @@ fn replays_section(html: &mut String, page: &Page) {
     html.push_str(
         "<table class=\"replays\" id=\"replay-list\">\n<thead><tr><th>#</th><th>model</th><th>object</th><th>grasp</th><th>chosen as</th><th>verdict</th><th>label</th></tr></thead>\n<tbody>\n",
     );
-    for (i, r) in page.replays.iter().enumerate() {
+    for (i, r) in replays.iter().enumerate() {
         let verdict = match (&r.failed_stage, &r.reason) {
             (None, _) => "held".to_string(),
             (Some(stage), Some(reason)) => format!("failed at {stage}: {reason}"),
@@ -158,7 +174,7 @@ fn replays_section(html: &mut String, page: &Page) {
         );
     }
     html.push_str("</tbody>\n</table>\n");
-    notes(html, page.replay_notes);
+    notes(html, replay_notes);
     html.push_str("</section>\n");
 }
 
@@ -252,13 +268,13 @@ fn inline_svg(svg: &str) -> &str {
     }
 }
 
-fn notes(html: &mut String, notes: &[String]) {
+pub(crate) fn notes(html: &mut String, notes: &[String]) {
     for note in notes {
         let _ = writeln!(html, "<p class=\"note\">{}</p>", escape(note));
     }
 }
 
-fn escape(text: &str) -> String {
+pub(crate) fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 

@@ -46,9 +46,7 @@ impl ModelRun {
     }
 
     pub fn summary(&self) -> Result<RunSummary> {
-        let path = self.dir.join(SUMMARY_FILE);
-        let text = std::fs::read_to_string(&path).with_context(|| format!("model {}: cannot read {}", self.name, path.display()))?;
-        serde_json::from_str(&text).with_context(|| format!("{}: not an mjgrasp summary", path.display()))
+        RunSummary::read(&self.dir.join(SUMMARY_FILE)).with_context(|| format!("model {}", self.name))
     }
 }
 

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::engine::EngineInfo;
 use crate::metrics::quality::GraspQuality;
 use crate::sim::trial::{Measurements, TrialOutcome};
 
@@ -46,6 +47,13 @@ pub struct GraspRecord {
     pub seed: u64,
     pub mjgrasp_version: String,
     pub mujoco_version: String,
+    /// The engine that simulated the trial (absent before 0.12: MuJoCo).
+    #[serde(default = "legacy_engine")]
+    pub engine: EngineInfo,
+}
+
+fn legacy_engine() -> EngineInfo {
+    EngineInfo::legacy_mujoco(crate::MUJOCO_VERSION)
 }
 
 /// Identifies a record for resuming and comparing.
@@ -82,6 +90,7 @@ impl GraspRecord {
             seed: context.seed,
             mjgrasp_version: crate::VERSION.into(),
             mujoco_version: crate::MUJOCO_VERSION.into(),
+            engine: context.engine.clone(),
         }
     }
 }
@@ -94,4 +103,5 @@ pub struct RecordContext {
     pub protocol_version: u32,
     pub protocol_hash: Option<String>,
     pub seed: u64,
+    pub engine: EngineInfo,
 }

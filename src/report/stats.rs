@@ -85,6 +85,79 @@ pub fn bootstrap_difference(objects: &[PairedObject], resamples: usize, seed: u6
     (!draws.is_empty()).then(|| Difference { objects: objects.len(), difference, low: at(0.025), high: at(0.975), resamples, seed })
 }
 
+/// A figure with its 95 % percentile bootstrap interval; no interval over fewer than two units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub interval: Option<[f64; 2]>,
+}
+
+/// Accuracy, balanced accuracy and Cohen's κ of two verdict sets, pooled over units (objects,
+/// or single grasps) with intervals from resampling the units: grasps of one object are not
+/// independent, so a comparison over objects draws objects.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AgreementFigures {
+    pub grasps: u64,
+    /// What the interval resamples: `objects` or `grasps`, and how many.
+    pub resampled: Resampled,
+    pub units: usize,
+    pub accuracy: Estimate,
+    /// Null when one verdict is absent from the reference.
+    pub balanced_accuracy: Option<Estimate>,
+    /// Null when chance agreement is 1.
+    pub cohen_kappa: Option<Estimate>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Resampled {
+    Objects,
+    Grasps,
+}
+
+/// The resamples and seed of every agreement interval.
+pub const AGREEMENT_RESAMPLES: usize = 1000;
+pub const AGREEMENT_SEED: u64 = 0;
+
+impl AgreementFigures {
+    pub fn of(units: &[Confusion], resampled: Resampled) -> Option<AgreementFigures> {
+        let mut pooled = Confusion::default();
+        units.iter().for_each(|u| pooled.merge(u));
+        let agreement = pooled.agreement()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(AGREEMENT_SEED);
+        let mut draws: [Vec<f64>; 3] = Default::default();
+        if units.len() >= 2 {
+            for _ in 0..AGREEMENT_RESAMPLES {
+                let mut c = Confusion::default();
+                (0..units.len()).for_each(|_| c.merge(&units[rng.random_range(0..units.len())]));
+                let Some(a) = c.agreement() else { continue };
+                draws[0].push(a.accuracy);
+                draws[1].extend(a.balanced_accuracy);
+                draws[2].extend(cohen_kappa(&c));
+            }
+        }
+        let [accuracy, balanced, kappa] = draws.map(percentile_interval);
+        Some(AgreementFigures {
+            grasps: pooled.total(),
+            resampled,
+            units: units.len(),
+            accuracy: Estimate { value: agreement.accuracy, interval: accuracy },
+            balanced_accuracy: agreement.balanced_accuracy.map(|value| Estimate { value, interval: balanced }),
+            cohen_kappa: cohen_kappa(&pooled).map(|value| Estimate { value, interval: kappa }),
+        })
+    }
+}
+
+/// The 2.5th and 97.5th percentiles of the draws.
+fn percentile_interval(mut draws: Vec<f64>) -> Option<[f64; 2]> {
+    if draws.is_empty() {
+        return None;
+    }
+    draws.sort_by(f64::total_cmp);
+    let at = |q: f64| draws[((q * (draws.len() - 1) as f64).round() as usize).min(draws.len() - 1)];
+    Some([at(0.025), at(0.975)])
+}
+
 /// Agreement of simulated verdicts with labels, each figure with the n it is computed over.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LabelAgreement {
@@ -146,5 +219,22 @@ mod tests {
         let d = bootstrap_difference(&objects, 1000, 7).unwrap();
         assert_eq!(d, bootstrap_difference(&objects, 1000, 7).unwrap());
         assert!(d.low < d.difference && d.difference < d.high && d.low > 0.0, "{d:?}");
+    }
+
+    #[test]
+    fn agreement_intervals_resample_units_and_contain_the_pooled_figure() {
+        let unit = |tp, fp, tn, fn_| Confusion { true_positive: tp, false_positive: fp, true_negative: tn, false_negative: fn_ };
+        let units = [unit(8, 1, 9, 2), unit(5, 3, 10, 2), unit(9, 0, 7, 4), unit(6, 2, 11, 1)];
+        let figures = AgreementFigures::of(&units, Resampled::Objects).unwrap();
+        assert_eq!((figures.grasps, figures.units), (80, 4));
+        assert!((figures.accuracy.value - 65.0 / 80.0).abs() < 1e-12);
+        for e in [figures.accuracy, figures.balanced_accuracy.unwrap(), figures.cohen_kappa.unwrap()] {
+            let [low, high] = e.interval.unwrap();
+            assert!(low <= e.value && e.value <= high && low < high, "{e:?}");
+        }
+        // One unit: the figure, no interval.
+        let one = AgreementFigures::of(&units[..1], Resampled::Objects).unwrap();
+        assert_eq!(one.accuracy.interval, None);
+        assert_eq!(AgreementFigures::of(&[], Resampled::Grasps), None);
     }
 }

@@ -5,9 +5,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::engine::rapier::RapierSettings;
+use crate::engine::{EngineInfo, EngineKind};
 use crate::geometry::decomposition::DecompositionParams;
 use crate::metrics::emd::{EmdParams, EmdStats};
 use crate::object::GeometryStats;
@@ -97,11 +99,31 @@ pub struct ObjectError {
     pub error: String,
 }
 
+/// The engine of a run: its name and version, and for rapier the settings it derived from the
+/// protocol (MuJoCo's are the protocol's `physics`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EngineSummary {
+    #[serde(flatten)]
+    pub info: EngineInfo,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rapier: Option<RapierSettings>,
+}
+
+impl EngineSummary {
+    pub fn of(engine: EngineKind, protocol: &Protocol) -> Self {
+        let rapier = (engine == EngineKind::Rapier).then(|| RapierSettings::for_protocol(protocol));
+        EngineSummary { info: engine.info(), rapier }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSummary {
     pub schema: String,
     pub mjgrasp_version: String,
     pub mujoco_version: String,
+    /// The engine of every trial and its settings (absent before 0.12: MuJoCo).
+    #[serde(default)]
+    pub engine: Option<EngineSummary>,
     pub seed: u64,
     pub protocol: Protocol,
     /// What the protocol is: a preset as defined, or custom with its hash (absent before 0.3).
@@ -244,6 +266,12 @@ fn median(mut values: Vec<f64>) -> Option<f64> {
 }
 
 impl RunSummary {
+    /// Reads a `summary.json`.
+    pub fn read(path: &Path) -> Result<RunSummary> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}: not an mjgrasp summary", path.display()))
+    }
+
     /// Writes the summary as pretty JSON, atomically (temporary file, then rename).
     pub fn write(&self, path: &Path) -> Result<()> {
         crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(self)?)
@@ -262,7 +290,11 @@ impl RunSummary {
     /// A few lines for the terminal.
     pub fn human(&self) -> String {
         let mut out = String::new();
-        let _ = writeln!(out, "protocol {} · seed {} · mjgrasp {} · MuJoCo {}", self.protocol_label(), self.seed, self.mjgrasp_version, self.mujoco_version);
+        let engine = match &self.engine {
+            Some(e) if e.info.name != "mujoco" => format!("{} {}", e.info.name, e.info.version),
+            _ => format!("MuJoCo {}", self.mujoco_version),
+        };
+        let _ = writeln!(out, "protocol {} · seed {} · mjgrasp {} · {engine}", self.protocol_label(), self.seed, self.mjgrasp_version);
         let _ = writeln!(out, "{:<58} {:>6} {:>8} {:>9} {:>6} {:>10}", "object", "grasps", "success", "bal.acc.", "parts", "excess p95");
         let line = |name: &str, t: &Tally, geometry: Option<&GeometryStats>| {
             let bal = t.agreement.and_then(|a| a.balanced_accuracy).map_or("-".to_string(), |b| format!("{b:.3}"));

@@ -8,6 +8,7 @@
 
 pub mod gripper;
 pub mod names;
+pub mod neutral;
 
 use std::fmt::Write;
 
@@ -155,7 +156,7 @@ mod tests {
     use mujoco_rs::prelude::MjtObjBase;
 
     use super::*;
-    use crate::sim::world::World;
+    use crate::engine::mujoco::World;
 
     /// How many spheres `compiled_spheres` stacks into its object.
     const SPHERES: usize = 2;
@@ -176,6 +177,25 @@ mod tests {
         let mut protocol = Protocol::preset("acronym").unwrap();
         edit(&mut protocol);
         World::from_xml(&scene_xml(&object, &protocol, &Gripper::default(), &Pose::identity())).unwrap()
+    }
+
+    #[test]
+    fn the_neutral_scene_holds_what_mujoco_collides_and_refuses_a_shape_it_cannot_describe() {
+        let world = compiled_spheres(|_| {});
+        let scene = crate::engine::mujoco::neutral::neutral_scene(&world).unwrap();
+        assert_eq!(scene.object.shapes.len(), SPHERES);
+        assert!((scene.object.inertial.mass - 0.1).abs() < 1e-12);
+        assert_eq!(scene.fingers[0].damping, Protocol::preset("acronym").unwrap().physics.finger_damping);
+        assert!(scene.fingers.iter().all(|f| f.body.shapes.iter().any(|s| s.name.starts_with("pad_"))));
+        // An ellipsoid pad: MuJoCo collides it, the neutral scene (and rapier) cannot take it.
+        let hulls = Decomposition { hulls: vec![vec![[0.0, 0.0, 0.0], [0.02, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.02]]] };
+        let mass = MassProperties { mass: 0.1, com: [0.005; 3], inertia: Matrix3::identity() * 4e-5 };
+        let object = ObjectModel { name: "tet", hulls: &hulls, mass: &mass, volume: 1e-6, friction: 1.0, visual_mesh_file: None };
+        let xml = scene_xml(&object, &Protocol::preset("lift").unwrap(), &Gripper::default(), &Pose::identity());
+        let edited = xml.replacen("name=\"pad_left\" class=\"finger\" type=\"box\"", "name=\"pad_left\" class=\"finger\" type=\"ellipsoid\"", 1);
+        assert_ne!(edited, xml, "the pad is in the scene");
+        let error = crate::engine::mujoco::neutral::neutral_scene(&World::from_xml(&edited).unwrap()).unwrap_err().to_string();
+        assert!(error.contains("pad_left") && error.contains("ellipsoid"), "{error}");
     }
 
     /// Vertices of each object hull in the compiled model's convex-hull graphs.

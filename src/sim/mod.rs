@@ -1,4 +1,3 @@
-//! Simulation: the physics settings, protocols as data, the compiled world and one trial.
+//! Simulation: one trial of a protocol, over whichever engine ([`crate::engine`]) runs it.
 
 pub mod trial;
-pub mod world;

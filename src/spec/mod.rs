@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use crate::batch::{DEFAULT_STEP_BUDGET, EvalOptions, RunObserver};
+use crate::engine::EngineKind;
 use crate::geometry::cache::default_cache_dir;
 use crate::geometry::decomposition::{DecompositionParams, Isolation};
 use crate::geometry::mass::ACRONYM_DENSITY;
@@ -59,6 +60,8 @@ pub struct RunSpec {
     /// Judge grasps made for another gripper with `gripper` anyway.
     pub force_gripper: bool,
     pub protocol: ProtocolSource,
+    /// The physics engine (`mujoco` unless asked).
+    pub engine: EngineKind,
     pub decomposition: DecompositionParams,
     /// `None`: every core.
     pub threads: Option<usize>,
@@ -91,6 +94,7 @@ impl RunSpec {
             gripper: None,
             force_gripper: false,
             protocol: ProtocolSource::Preset("lift".into()),
+            engine: EngineKind::Mujoco,
             decomposition: DecompositionParams::default(),
             threads: None,
             seed: 0,
@@ -126,6 +130,7 @@ impl RunSpec {
             protocol: protocol.clone(),
             protocol_id,
             gripper: ChosenGripper::default(),
+            engine: self.engine,
             threads,
             seed: self.seed,
             sample: self.sample,

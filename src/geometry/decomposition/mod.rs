@@ -126,6 +126,19 @@ impl Decomposition {
     pub fn hull_volume(&self) -> f64 {
         self.hulls.iter().map(|h| hull_volume(h)).sum()
     }
+
+    /// SHA-256 of the parts' vertex coordinates in order, part by part, as 16 hex digits.
+    pub fn content_hash(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let mut hasher = Sha256::new();
+        for hull in &self.hulls {
+            hasher.update((hull.len() as u64).to_le_bytes());
+            for coordinate in hull.iter().flatten() {
+                hasher.update(coordinate.to_le_bytes());
+            }
+        }
+        hasher.finalize()[..8].iter().map(|b| format!("{b:02x}")).collect()
+    }
 }
 
 /// An object's parts with their measured surface error.

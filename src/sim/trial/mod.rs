@@ -8,11 +8,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::pose::{Pose, mj_quat};
+use nalgebra::Vector3;
+
+use crate::engine::{Command, Engine, Layout};
+use crate::geometry::pose::Pose;
 use crate::metrics::quality::{GraspQuality, assess};
 use crate::protocol::physics::FingerDrive;
 use crate::protocol::{Protocol, Stage, SuccessRule};
-use crate::sim::world::{Data, World};
 
 /// Where and why a grasp failed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,11 +68,11 @@ pub struct TrialOutcome {
     pub analytics_seconds: f64,
 }
 
-/// Runs `protocol` for one grasp pose on a worker's own `data`. `seed` drives everything
+/// Runs `protocol` for one grasp pose on a worker's own `engine`. `seed` drives everything
 /// random in the trial (k, perturbation directions, test wrenches); a trial still running after
 /// `step_budget` protocol steps ends as a simulation error.
-pub fn run_trial(world: &World, data: &mut Data, protocol: &Protocol, grasp: &Pose, seed: u64, step_budget: u64) -> TrialOutcome {
-    let mut sim = Sim::start(world, data, protocol, grasp, seed);
+pub fn run_trial(engine: &mut dyn Engine, protocol: &Protocol, grasp: &Pose, seed: u64, step_budget: u64) -> TrialOutcome {
+    let mut sim = Sim::start(engine, protocol, grasp, seed);
     sim.step_budget = step_budget;
     finish(&mut sim, protocol)
 }
@@ -93,16 +95,8 @@ pub struct Frame {
 
 /// [`run_trial`], recording a [`Frame`] every `every` protocol steps (and at the start and end).
 /// The recording only reads the simulation: the outcome is the untraced one.
-pub fn run_trial_traced(
-    world: &World,
-    data: &mut Data,
-    protocol: &Protocol,
-    grasp: &Pose,
-    seed: u64,
-    step_budget: u64,
-    every: u64,
-) -> (TrialOutcome, Vec<Frame>) {
-    let mut sim = Sim::start(world, data, protocol, grasp, seed);
+pub fn run_trial_traced(engine: &mut dyn Engine, protocol: &Protocol, grasp: &Pose, seed: u64, step_budget: u64, every: u64) -> (TrialOutcome, Vec<Frame>) {
+    let mut sim = Sim::start(engine, protocol, grasp, seed);
     sim.step_budget = step_budget;
     sim.trace = Some((every.max(1), Vec::new()));
     sim.record_frame();
@@ -132,9 +126,10 @@ fn finish(sim: &mut Sim, protocol: &Protocol) -> TrialOutcome {
     }
 }
 
-struct Sim<'w, 'd> {
-    world: &'w World,
-    data: &'d mut Data,
+struct Sim<'w, 'e> {
+    engine: &'e mut dyn Engine,
+    /// The engine's hand and object facts (a copy: the engine is borrowed mutably).
+    layout: Layout,
     protocol: &'w Protocol,
     /// Where the hand target is, before any oscillation of the current stage.
     base: Pose,
@@ -179,31 +174,18 @@ fn fail(stage: &str, reason: impl Into<String>) -> Failure {
     Failure { stage: stage.into(), reason: reason.into() }
 }
 
-impl<'w, 'd> Sim<'w, 'd> {
-    fn start(world: &'w World, data: &'d mut Data, protocol: &'w Protocol, grasp: &Pose, seed: u64) -> Self {
-        data.reset();
-        let ids = &world.ids;
-        let t = grasp.translation.vector;
-        let q = mj_quat(&grasp.rotation);
-        {
-            let qpos = data.qpos_mut();
-            qpos[ids.hand_qpos..ids.hand_qpos + 3].copy_from_slice(&[t.x, t.y, t.z]);
-            qpos[ids.hand_qpos + 3..ids.hand_qpos + 7].copy_from_slice(&q);
-            for &adr in &ids.finger_qpos {
-                qpos[adr] = world.open_width;
-            }
-        }
-        data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
-        data.mocap_quat_mut()[ids.mocap] = q;
-        data.forward();
+impl<'w, 'e> Sim<'w, 'e> {
+    fn start(engine: &'e mut dyn Engine, protocol: &'w Protocol, grasp: &Pose, seed: u64) -> Self {
+        engine.reset(grasp);
+        let layout = engine.layout().clone();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut quality_rng = rng.clone();
         quality_rng.set_stream(1);
         // k = 1 when the protocol gives no range: `*_per_k` values are then plain values.
         let k = protocol.perturbation_scale.map_or(1.0, |[low, high]| rng.random_range(low..=high));
         Sim {
-            world,
-            data,
+            engine,
+            layout,
             protocol,
             base: *grasp,
             force: 0.0,
@@ -247,7 +229,7 @@ impl<'w, 'd> Sim<'w, 'd> {
         if let Some(params) = &self.protocol.quality {
             let started = std::time::Instant::now();
             let contacts = self.contacts(params.contacts);
-            self.quality = Some(assess(&contacts, params, self.world.object_radius, &mut self.quality_rng));
+            self.quality = Some(assess(&contacts, params, self.layout.object_radius, &mut self.quality_rng));
             self.analytics_seconds = started.elapsed().as_secs_f64();
         }
         self.check_rule(None)
@@ -347,33 +329,27 @@ impl<'w, 'd> Sim<'w, 'd> {
         }
     }
 
-    /// One protocol step (`substeps` MuJoCo steps) with the hand target at `target`.
+    /// One protocol step (`substeps` engine steps) with the hand target at `target`.
     fn step(&mut self, target: &Pose) -> StageResult {
-        let ids = &self.world.ids;
-        let t = target.translation.vector;
-        self.data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
-        self.data.mocap_quat_mut()[ids.mocap] = mj_quat(&target.rotation);
-        let hold = self.finger_hold.map(|h| {
-            let (q, v) = (self.data.qpos(), self.data.qvel());
-            [0, 1].map(|i| h.kp * (h.target[i] - q[ids.finger_qpos[i]]) - h.kd * v[ids.finger_dof[i]])
-        });
+        let fingers = self.engine.fingers();
+        let hold = self.finger_hold.map(|h| [0, 1].map(|i| h.kp * (h.target[i] - fingers[i].opening) - h.kd * fingers[i].speed));
         let command = match self.protocol.physics.finger_drive {
             FingerDrive::Motor => -self.force,
             FingerDrive::ForceLimitedPosition { speed, overshoot, .. } => match self.close_started {
                 Some(start) => {
                     let elapsed = (self.steps - start) as f64 * self.protocol.physics.control_dt();
-                    (self.world.open_width - speed * elapsed).max(-overshoot)
+                    (self.layout.open_width - speed * elapsed).max(-overshoot)
                 }
-                None => self.world.open_width,
+                None => self.layout.open_width,
             },
         };
-        let ctrl = self.data.ctrl_mut();
-        for i in 0..2 {
-            ctrl[ids.actuators[i]] = command + hold.map_or(0.0, |h| h[i]);
-        }
-        self.data.xfrc_applied_mut()[ids.object_body] = [0.0, 0.0, -self.world.object_mass * self.gravity, 0.0, 0.0, 0.0];
+        self.engine.command(&Command {
+            hand_target: *target,
+            fingers: [0, 1].map(|i| command + hold.map_or(0.0, |h| h[i])),
+            object_force: Vector3::new(0.0, 0.0, -self.layout.object_mass * self.gravity),
+        });
         for _ in 0..self.protocol.physics.substeps {
-            self.data.step();
+            self.engine.step();
         }
         self.steps += 1;
         if self.trace.as_ref().is_some_and(|(every, _)| self.steps.is_multiple_of(*every)) {
@@ -382,29 +358,12 @@ impl<'w, 'd> Sim<'w, 'd> {
         if self.steps > self.step_budget {
             return Err(fail("sim_error", format!("step budget of {} steps exceeded", self.step_budget)));
         }
-        self.check_stable()?;
+        if let Some(why) = self.engine.instability() {
+            return Err(fail("sim_error", format!("{why} at step {}", self.steps)));
+        }
         match self.must_hold {
             Some(stage) if self.object_gone() => Err(fail(stage, "the object left the hand")),
             _ => Ok(()),
         }
-    }
-
-    /// MuJoCo's instability warnings, a non-finite state, or a speed no grasp can reach.
-    fn check_stable(&self) -> StageResult {
-        /// m/s or rad/s; ejected objects reach tens.
-        const DIVERGING_SPEED: f64 = 1e3;
-        const NAMES: [&str; 8] =
-            ["inertia", "contact buffer full", "constraint buffer full", "visual geom buffer full", "bad qpos", "bad qvel", "bad qacc", "bad ctrl"];
-        let warnings = &self.data.ffi().warning;
-        if let Some(k) = [1usize, 2, 4, 5, 6].into_iter().find(|&k| warnings[k].number > 0) {
-            return Err(fail("sim_error", format!("MuJoCo warning: {} at step {}", NAMES[k], self.steps)));
-        }
-        if self.data.qpos().iter().chain(self.data.qvel()).any(|v| !v.is_finite()) {
-            return Err(fail("sim_error", format!("non-finite state at step {}", self.steps)));
-        }
-        if let Some(v) = self.data.qvel().iter().find(|v| v.abs() > DIVERGING_SPEED) {
-            return Err(fail("sim_error", format!("diverging: a speed of {v:.3e} at step {}", self.steps)));
-        }
-        Ok(())
     }
 }

@@ -22,8 +22,7 @@ impl Sim<'_, '_> {
                 let mut settled = 0;
                 for _ in 0..steps_for(*max_time) {
                     self.step(&base)?;
-                    let v = self.data.qvel();
-                    let moving = self.world.ids.finger_dof.iter().any(|&d| v[d].abs() >= *settle_speed);
+                    let moving = self.engine.fingers().iter().any(|f| f.speed.abs() >= *settle_speed);
                     settled = if moving { 0 } else { settled + 1 };
                     if settled >= needed {
                         break;
@@ -59,7 +58,7 @@ impl Sim<'_, '_> {
             }
             Stage::ShakeRotate { axis, amplitude, frequency, cycles, .. } => {
                 let axis = Unit::new_normalize(Vector3::from(*axis));
-                let tcp = Translation3::from(self.world.ids.tcp);
+                let tcp = Translation3::from(self.layout.tcp);
                 for k in 1..=steps_for(cycles / frequency) {
                     let angle = amplitude * (std::f64::consts::TAU * frequency * k as f64 * dt).sin();
                     let turn = UnitQuaternion::from_axis_angle(&axis, angle);
@@ -81,8 +80,7 @@ impl Sim<'_, '_> {
                 Ok(())
             }
             Stage::AttractTo { steps, goal, fraction, kp, kd } => {
-                let q = self.data.qpos();
-                let target = self.world.ids.finger_qpos.map(|a| q[a]);
+                let target = self.engine.fingers().map(|f| f.opening);
                 self.finger_hold = Some(FingerHold { target, kp: *kp, kd: *kd });
                 let goal = Vector3::from(*goal);
                 let mut pose = base;
@@ -179,7 +177,7 @@ impl Sim<'_, '_> {
     pub(super) fn turned(&self, pose: &Pose, rotation: UnitQuaternion<f64>, pivot: Pivot) -> Pose {
         let translation = match pivot {
             Pivot::HandOrigin => pose.translation.vector,
-            Pivot::Tcp => (pose * Point3::from(self.world.ids.tcp)).coords - rotation * self.world.ids.tcp,
+            Pivot::Tcp => (pose * Point3::from(self.layout.tcp)).coords - rotation * self.layout.tcp,
         };
         Pose::from_parts(Translation3::from(translation), rotation)
     }

@@ -1,4 +1,7 @@
-//! `mjgrasp scene`: one trial's scene as files that MuJoCo's own viewer opens.
+//! Scenes as files for other programs: `mjgrasp scene` writes one trial's MJCF, which MuJoCo's
+//! own viewer opens; `mjgrasp export-scene` ([`neutral`]) one object's trials for any engine.
+
+pub mod neutral;
 
 use std::path::{Path, PathBuf};
 
