@@ -2,8 +2,9 @@
 //! description of the MuJoCo scene ([`NeutralScene`]), so that both engines collide the same
 //! shapes with the same masses and friction.
 //!
-//! How the scene maps (docs/engines.md): the hand is a kinematic body placed at the protocol's
-//! hand target every step (MuJoCo's hand follows its target through a soft weld); each finger is
+//! How the scene maps (docs/engines.md): the hand is a kinematic body that follows the protocol's
+//! hand target as a critically damped spring of the weld's time constant (MuJoCo's hand follows
+//! its target through that soft weld); each finger is
 //! a dynamic body on a prismatic impulse joint of the hand, with the joint's limits, its damping
 //! as a velocity motor, and the protocol's finger drive (a force along the axis for `motor`, a
 //! force-limited position motor for `force_limited_position`); the object is a dynamic body of
@@ -52,6 +53,9 @@ pub struct RapierSettings {
     pub sleeping: bool,
     /// How two shapes' friction coefficients combine.
     pub friction_combine: String,
+    /// The hand follows its target as a critically damped spring of this time constant, s
+    /// (MuJoCo's soft weld to the mocap target, `weld_solref`).
+    pub hand_follow_time_constant: f64,
     /// Where the solver values came from: `protocol` (its `rapier` block) or `calibrated` (the
     /// protocol has none).
     pub values_from: String,
@@ -69,14 +73,14 @@ impl RapierSettings {
             internal_pgs_iterations: own.internal_pgs_iterations,
             friction_in_bias_pass: own.friction_in_bias_pass,
             friction_model: if p.condim >= 4 { "simplified" } else { "coulomb" }.into(),
-            // MuJoCo's solref is a mass-spring-damper with ω = 1 / (time constant · damping ratio).
-            contact_natural_frequency: 1.0 / (std::f64::consts::TAU * time_constant * damping_ratio),
+            contact_natural_frequency: contact_frequency(time_constant, damping_ratio, p.solimp[1]),
             contact_damping_ratio: own.contact_damping_ratio,
             contact_recycling: false,
             contact_clustering: false,
             object_ccd: true,
             sleeping: false,
             friction_combine: "max".into(),
+            hand_follow_time_constant: p.weld_solref[0],
             values_from: if protocol.rapier.is_some() { "protocol" } else { "calibrated" }.into(),
         }
     }
@@ -97,6 +101,16 @@ impl RapierSettings {
             ..rp::IntegrationParameters::default()
         }
     }
+}
+
+/// The natural frequency (Hz) of a rapier contact as stiff as MuJoCo's pressed-in one. MuJoCo's
+/// `solref` is a mass-spring-damper of ω = 1 / (time constant · damping ratio) on the contact's
+/// effective mass, and its impedance d (`solimp`'s second value, reached from its width inwards)
+/// makes the constraint d / (1 − d) times stiffer than that spring; rapier's soft contact is the
+/// spring alone, so its frequency is ω·√(d / (1 − d)). (With ω alone, 100 N of grip pushed the
+/// fingers through a box.)
+fn contact_frequency(time_constant: f64, damping_ratio: f64, impedance: f64) -> f64 {
+    (impedance / (1.0 - impedance)).sqrt() / (std::f64::consts::TAU * time_constant * damping_ratio)
 }
 
 /// How the fingers are driven, as rapier applies it.
@@ -157,6 +171,7 @@ impl RapierWorld {
             fingers: [rp::RigidBodyHandle::invalid(); 2],
             joints: [rp::ImpulseJointHandle::invalid(); 2],
             object: rp::RigidBodyHandle::invalid(),
+            hand_motion: HandMotion::at_rest(Pose::identity()),
         };
         engine.reset(&Pose::identity());
         engine
@@ -228,6 +243,36 @@ pub struct RapierEngine {
     fingers: [rp::RigidBodyHandle; 2],
     joints: [rp::ImpulseJointHandle; 2],
     object: rp::RigidBodyHandle,
+    hand_motion: HandMotion,
+}
+
+/// The kinematic hand's motion towards its target: a critically damped spring of natural
+/// frequency ω per axis, in translation and in rotation, integrated semi-implicitly. MuJoCo's hand
+/// is a free body welded softly to its target, so it lags the target in the same way; the
+/// object's reaction on the hand, which moves MuJoCo's heavy hand by little, is left out.
+#[derive(Debug, Clone, Copy)]
+struct HandMotion {
+    pose: Pose,
+    target: Pose,
+    velocity: Vector3<f64>,
+    angular_velocity: Vector3<f64>,
+}
+
+impl HandMotion {
+    fn at_rest(pose: Pose) -> Self {
+        HandMotion { pose, target: pose, velocity: Vector3::zeros(), angular_velocity: Vector3::zeros() }
+    }
+
+    /// The pose after `dt` with natural frequency `omega`.
+    fn advance(&mut self, dt: f64, omega: f64) -> Pose {
+        let error = self.target.translation.vector - self.pose.translation.vector;
+        let turn = (self.target.rotation * self.pose.rotation.inverse()).scaled_axis();
+        self.velocity += dt * (omega * omega * error - 2.0 * omega * self.velocity);
+        self.angular_velocity += dt * (omega * omega * turn - 2.0 * omega * self.angular_velocity);
+        self.pose.translation.vector += dt * self.velocity;
+        self.pose.rotation = UnitQuaternion::from_scaled_axis(dt * self.angular_velocity) * self.pose.rotation;
+        self.pose
+    }
 }
 
 impl RapierEngine {
@@ -333,6 +378,7 @@ impl Engine for RapierEngine {
         self.world.gravity = rp::Vector::ZERO;
         self.world.integration_parameters = prototype.settings.integration_parameters();
         let sleeping = prototype.settings.sleeping;
+        self.hand_motion = HandMotion::at_rest(*hand);
         self.hand = self.world.bodies.insert(rp::RigidBodyBuilder::kinematic_position_based().pose(to_rapier(hand)).can_sleep(sleeping));
         self.attach(&prototype.hand, self.hand);
         for i in 0..2 {
@@ -359,7 +405,7 @@ impl Engine for RapierEngine {
 
     fn command(&mut self, command: &Command) {
         let prototype = Arc::clone(&self.prototype);
-        self.world.bodies[self.hand].set_next_kinematic_position(to_rapier(&command.hand_target));
+        self.hand_motion.target = command.hand_target;
         for i in 0..2 {
             let finger = &prototype.scene.fingers[i];
             let joint = &mut self.world.impulse_joints.get_mut(self.joints[i], true).expect("the finger's joint exists").data;
@@ -386,9 +432,9 @@ impl Engine for RapierEngine {
     }
 
     fn step(&mut self) {
-        // A kinematic body moves to its next position at each step and then stays: set it again.
-        let target = *self.world.bodies[self.hand].next_position();
-        self.world.bodies[self.hand].set_next_kinematic_position(target);
+        let settings = &self.prototype.settings;
+        let next = self.hand_motion.advance(settings.timestep, 1.0 / settings.hand_follow_time_constant);
+        self.world.bodies[self.hand].set_next_kinematic_position(to_rapier(&next));
         self.world.step();
     }
 
