@@ -2,7 +2,8 @@
 //! same bytes with 1 and 2 threads and after a kill -9 and resume; a run of one engine does not
 //! resume as the other; `compare` states what differs between two runs, refuses other geometry
 //! unless asked, and reads another engine's CSV verdicts; `export-scene` writes the trials so that
-//! the rapier world rebuilt from the file alone gives `--engine rapier`'s verdicts.
+//! the rapier world rebuilt from the file alone gives `--engine rapier`'s verdicts; a simulation
+//! that blows up is a `sim_error` with the engine's own reason (MuJoCo's warnings read by name).
 
 mod common;
 
@@ -165,5 +166,32 @@ fn the_rapier_world_rebuilt_from_an_export_gives_the_engines_verdicts_and_comman
             replayed.step();
         }
         assert_eq!(replayed.object_frame(), recorded.object_frame(), "grasp {}: the open-loop replay drifted", grasp.grasp_index);
+    }
+}
+
+#[test]
+fn a_simulation_that_blows_up_is_a_sim_error_named_by_each_engine() {
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 2);
+    // lift with a gravity of 1e30 m/s²: MuJoCo warns of a huge acceleration, rapier's state diverges.
+    let printed = mjgrasp(&["protocol", "lift"]);
+    let mut protocol: serde_json::Value = serde_json::from_slice(&printed.stdout).unwrap();
+    for stage in protocol["stages"].as_array_mut().unwrap() {
+        if stage["kind"] == "gravity_on" {
+            stage["g"] = 1e30.into();
+        }
+    }
+    let file = dir.path().join("huge-gravity.json");
+    std::fs::write(&file, protocol.to_string()).unwrap();
+    for (engine, reason) in [("mujoco", "MuJoCo warning: bad qacc (NaN, Inf or huge value) at step "), ("rapier", "diverging: a speed of ")] {
+        let out = dir.path().join(engine);
+        let args =
+            ["eval", "--dataset", dataset.to_str().unwrap(), "--protocol-file", file.to_str().unwrap(), "--engine", engine, "--out", out.to_str().unwrap()];
+        let run = mjgrasp(&args);
+        assert!(run.status.success(), "{}", stderr(&run));
+        let records = read_jsonl(&out.join("grasps.jsonl"));
+        let errors: Vec<&str> = records.iter().filter(|r| r["failed_stage"] == "sim_error").map(|r| r["reason"].as_str().unwrap()).collect();
+        assert!(!errors.is_empty(), "{engine}: no grasp ended in a sim error: {records:?}");
+        assert!(errors.iter().all(|e| e.starts_with(reason)), "{engine}: {errors:?}");
     }
 }

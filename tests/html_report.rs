@@ -205,3 +205,51 @@ fn replays_without_html_are_refused() {
     assert_eq!(done.status.code(), Some(2));
     assert!(stderr(&done).contains("--html"), "{}", stderr(&done));
 }
+
+#[test]
+fn the_comparison_page_shows_both_engines_and_draws_a_disagreement_side_by_side() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipped: chromium-headless-shell not installed");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 12);
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (mujoco, rapier, cache, page) = (dir.path().join("mujoco"), dir.path().join("rapier"), dir.path().join("cache"), dir.path().join("engines.html"));
+    for (engine, out) in [("mujoco", &mujoco), ("rapier", &rapier)] {
+        let done = mjgrasp(&["eval", "--dataset", &s(&dataset), "--engine", engine, "--out", &s(out), "--cache", &s(&cache), "--quiet"]);
+        assert_eq!(done.status.code(), Some(0), "{}", stderr(&done));
+    }
+    let done = mjgrasp(&["compare", &s(&mujoco), &s(&rapier), "--html", &s(&page), "--replays", "2", "--cache", &s(&cache)]);
+    assert_eq!(done.status.code(), Some(0), "{}", stderr(&done));
+    let printed = String::from_utf8_lossy(&done.stdout).into_owned();
+    let (dom, log) = browse(&browser, &page, "replay=0&at=close:1", "--dump-dom");
+    assert_eq!(html_attribute(&dom, "data-errors").as_deref(), Some("0"), "page errors: {log}");
+    assert_eq!(html_attribute(&dom, "data-viewer").as_deref(), Some("drawn:close"), "{log}");
+
+    // The runs' table marks the engine as what differs; the confusion matrix holds every grasp.
+    let runs = dom[dom.find("<table class=\"runs\"").unwrap()..].split("</table>").next().unwrap().to_string();
+    assert!(runs.contains("<tr class=\"differs\"><th>engine</th><td>mujoco 3.17.0</td><td>rapier"), "{runs}");
+    let confusion: Vec<u64> = table_rows(&dom, "confusion").iter().flatten().map(|c| c.parse().unwrap()).collect();
+    assert_eq!(confusion.iter().sum::<u64>(), 60);
+    let disagreements = confusion[1] + confusion[2];
+    assert!(disagreements >= 1, "the demo sample has grasps the engines judge differently: {printed}");
+    assert!(table_rows(&dom, "figures")[0][0].contains('['), "agreement with its interval");
+
+    // Replays come in pairs, A's then B's of the same grasp, and the viewer shows both.
+    let replays = table_rows(&dom, "replays");
+    assert!(replays.len() >= 2 && replays.len() % 2 == 0, "{replays:?}");
+    assert!(replays[0][1].starts_with("A (mujoco)") && replays[1][1].starts_with("B (rapier)"), "{replays:?}");
+    assert_eq!((&replays[0][2], &replays[0][3]), (&replays[1][2], &replays[1][3]), "one grasp per pair");
+    assert!(dom.contains("left A (mujoco)") && dom.contains("right B (rapier)"), "the viewer's title names both sides");
+    let shot = dir.path().join("pair.png");
+    browse(&browser, &page, "replay=0&at=close:1", &format!("--screenshot={}", shot.display()));
+    let (empty_shot, image) = (dir.path().join("empty.png"), read_png(&shot));
+    browse(&browser, &page, "replay=none", &format!("--screenshot={}", empty_shot.display()));
+    let canvas = background_box(&read_png(&empty_shot));
+    let (x0, y0, x1, y1) = canvas;
+    let third = (x1 - x0) * 9 / 20;
+    let (left, right) = (share(&image, (x0, y0, x0 + third, y1), orange), share(&image, (x1 - third, y0, x1, y1), orange));
+    eprintln!("canvas {canvas:?}: object left {left:.4}, right {right:.4}");
+    assert!(left > 0.002 && right > 0.002, "both trials' objects are drawn, side by side: {left} {right}");
+}

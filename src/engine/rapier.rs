@@ -53,6 +53,10 @@ pub struct RapierSettings {
     pub sleeping: bool,
     /// How two shapes' friction coefficients combine.
     pub friction_combine: String,
+    /// Every shape's sliding friction times this (the protocol's `rapier` block; 1 but where a
+    /// preset's verdicts rest on MuJoCo's soft friction).
+    #[serde(default = "crate::protocol::rapier::unscaled")]
+    pub friction_scale: f64,
     /// The hand follows its target as a critically damped spring of this time constant, s
     /// (MuJoCo's soft weld to the mocap target, `weld_solref`).
     pub hand_follow_time_constant: f64,
@@ -80,6 +84,7 @@ impl RapierSettings {
             object_ccd: true,
             sleeping: false,
             friction_combine: "max".into(),
+            friction_scale: own.friction_scale,
             hand_follow_time_constant: p.weld_solref[0],
             values_from: if protocol.rapier.is_some() { "protocol" } else { "calibrated" }.into(),
         }
@@ -152,9 +157,10 @@ impl RapierWorld {
         };
         let hand_groups = rp::InteractionGroups::new(rp::Group::GROUP_1, rp::Group::GROUP_2, rp::InteractionTestMode::And);
         let object_groups = rp::InteractionGroups::new(rp::Group::GROUP_2, rp::Group::GROUP_1, rp::InteractionTestMode::And);
-        let hand = colliders(&scene.hand, PALM, hand_groups)?;
-        let fingers = [colliders(&scene.fingers[0].body, FINGER[0], hand_groups)?, colliders(&scene.fingers[1].body, FINGER[1], hand_groups)?];
-        let object = colliders(&scene.object, OBJECT, object_groups)?;
+        let scale = settings.friction_scale;
+        let hand = colliders(&scene.hand, PALM, hand_groups, scale)?;
+        let fingers = [colliders(&scene.fingers[0].body, FINGER[0], hand_groups, scale)?, colliders(&scene.fingers[1].body, FINGER[1], hand_groups, scale)?];
+        let object = colliders(&scene.object, OBJECT, object_groups, scale)?;
         let layout = scene.layout();
         Ok(RapierWorld { prototype: Arc::new(Prototype { scene, settings, drive, layout, hand, fingers, object }) })
     }
@@ -178,8 +184,9 @@ impl RapierWorld {
     }
 }
 
-/// The colliders of a body's shapes, massless (the body's inertial sets its mass).
-fn colliders(body: &Body, part: u128, groups: rp::InteractionGroups) -> Result<Vec<rp::ColliderBuilder>> {
+/// The colliders of a body's shapes, massless (the body's inertial sets its mass), their friction
+/// scaled by `friction_scale`.
+fn colliders(body: &Body, part: u128, groups: rp::InteractionGroups, friction_scale: f64) -> Result<Vec<rp::ColliderBuilder>> {
     body.shapes
         .iter()
         .map(|shape| {
@@ -204,7 +211,7 @@ fn colliders(body: &Body, part: u128, groups: rp::InteractionGroups) -> Result<V
             Ok(builder
                 .position(pose)
                 .density(0.0)
-                .friction(shape.friction)
+                .friction(shape.friction * friction_scale)
                 .friction_combine_rule(rp::CoefficientCombineRule::Max)
                 .restitution(0.0)
                 .collision_groups(groups)

@@ -336,7 +336,10 @@ fn acronym() -> Protocol {
         quality: None,
         robustness: Vec::new(),
         perturbation_scale: None,
-        rapier: Some(RapierPhysics::calibrated()),
+        // MuJoCo lets grasps creep out of this hand (impratio 0.35), rapier's Coulomb friction
+        // does not: three tenths of the friction agree best with MuJoCo's verdicts on 24
+        // calibration objects (0.825; 1.0: 0.731, 0.5: 0.779, 0.2: 0.804; docs/engines.md).
+        rapier: Some(RapierPhysics { friction_scale: 0.3, ..RapierPhysics::calibrated() }),
     }
 }
 

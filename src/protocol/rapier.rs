@@ -17,6 +17,14 @@ pub struct RapierPhysics {
     /// Damping ratio of rapier's soft contacts (their frequency comes from the protocol's
     /// `solref` time constant).
     pub contact_damping_ratio: f64,
+    /// Every shape's sliding friction coefficient times this: 1, but where a preset's verdicts
+    /// rest on MuJoCo's soft friction, which lets a held object creep out (`acronym`'s impratio).
+    #[serde(default = "unscaled")]
+    pub friction_scale: f64,
+}
+
+pub(crate) fn unscaled() -> f64 {
+    1.0
 }
 
 impl RapierPhysics {
@@ -25,6 +33,6 @@ impl RapierPhysics {
     /// grasps slip that MuJoCo holds (33 of 100 held, MuJoCo 85); 8 iterations of 2 sweeps with
     /// friction in the biased pass hold 87 and agree on 98.
     pub fn calibrated() -> Self {
-        RapierPhysics { solver_iterations: 8, internal_pgs_iterations: 2, friction_in_bias_pass: true, contact_damping_ratio: 5.0 }
+        RapierPhysics { solver_iterations: 8, internal_pgs_iterations: 2, friction_in_bias_pass: true, contact_damping_ratio: 5.0, friction_scale: 1.0 }
     }
 }
