@@ -238,7 +238,7 @@ fn the_comparison_page_shows_both_engines_and_draws_a_disagreement_side_by_side(
 
     // Replays come in pairs, A's then B's of the same grasp, and the viewer shows both.
     let replays = table_rows(&dom, "replays");
-    assert!(replays.len() >= 2 && replays.len() % 2 == 0, "{replays:?}");
+    assert!(replays.len() >= 2 && replays.len().is_multiple_of(2), "{replays:?}");
     assert!(replays[0][1].starts_with("A (mujoco)") && replays[1][1].starts_with("B (rapier)"), "{replays:?}");
     assert_eq!((&replays[0][2], &replays[0][3]), (&replays[1][2], &replays[1][3]), "one grasp per pair");
     assert!(dom.contains("left A (mujoco)") && dom.contains("right B (rapier)"), "the viewer's title names both sides");
