@@ -86,6 +86,20 @@ fn compare_across_engines_states_the_differences_refuses_other_geometry_and_read
     assert!(comparison["figures"]["accuracy"]["interval"].is_array());
     assert!(comparison["notes"].as_array().unwrap().is_empty(), "both runs state their geometry: {comparison}");
 
+    // The paper table names the engine of each row.
+    let tables = dir.path().join("tables");
+    let a = format!("mujoco={}", mujoco.display());
+    let b = format!("rapier={}", rapier.display());
+    let run = mjgrasp(&["report", &a, &b, "--out", tables.to_str().unwrap()]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let table = json(&tables.join("table.json"));
+    assert!(table["caption"].as_str().unwrap().contains("engine: per row"), "{}", table["caption"]);
+    let markdown = std::fs::read_to_string(tables.join("table.md")).unwrap();
+    assert!(
+        markdown.contains("| mujoco | lift v3 |") && markdown.contains(&format!("| rapier | lift v3 on rapier {} |", mjgrasp::RAPIER_VERSION)),
+        "{markdown}"
+    );
+
     // Another decomposition of one object: the comparison would mix engines and geometry.
     let summary_path = rapier.join("summary.json");
     let mut summary = json(&summary_path);

@@ -69,6 +69,19 @@ def test_array_grasps_give_the_records_of_the_cli_byte_for_byte(demo, cache, tmp
     assert np.isnan(res.robust).all(), "lift does not perturb"
 
 
+def test_rapier_from_python_gives_the_records_of_the_cli(demo, cache, tmp_path):
+    box = demo / "grasps" / "Box_demo_box_1.0.h5"
+    grasps = box_grasps(3)
+    np.save(tmp_path / "box.npy", grasps)
+    cli("eval", "--dataset", demo, "--grasps", tmp_path / "box.npy", "--engine", "rapier", "--cache", cache, "--out", tmp_path / "cli", "--quiet", *COARSE_FLAGS, box)
+    res = mjgrasp.evaluate(box, grasps, engine="rapier", cache=cache, decomposition=COARSE)
+    assert res.record_lines() == (tmp_path / "cli" / "grasps.jsonl").read_text().splitlines()
+    assert all(r["engine"]["name"] == "rapier" for r in res.records())
+    assert res.summary()["engine"]["rapier"]["friction_combine"] == "max"
+    with pytest.raises(ValueError, match=r'engine="bullet": unknown engine "bullet" \(known: mujoco, rapier\)'):
+        mjgrasp.evaluate(box, grasps, engine="bullet")
+
+
 def test_a_mesh_spec_and_graspgen_yaml_evaluate_with_the_gripper_the_file_names(demo, cache, tmp_path):
     spec, yaml = demo / "mesh-only" / "canister.json", demo / "mesh-only" / "canister.2f140.yaml"
     cli("eval", "--mesh", spec, "--grasps", yaml, "--format", "graspgen", "--cache", cache, "--out", tmp_path / "cli", "--quiet", *COARSE_FLAGS)

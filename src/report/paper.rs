@@ -60,6 +60,8 @@ pub struct ModelRow {
     pub gripper: String,
     pub mjgrasp_version: String,
     pub mujoco_version: String,
+    /// The engine that ran the trials: `mujoco 3.17.0`, `rapier 0.36.1`.
+    pub engine: String,
     /// Objects evaluated.
     pub objects: usize,
     /// Objects that could not be evaluated: in no figure of the row, listed under the table.
@@ -109,6 +111,7 @@ impl ModelRow {
             gripper: s.gripper.name.clone(),
             mjgrasp_version: s.mjgrasp_version.clone(),
             mujoco_version: s.mujoco_version.clone(),
+            engine: s.engine.as_ref().map_or_else(|| format!("mujoco {}", s.mujoco_version), |e| format!("{} {}", e.info.name, e.info.version)),
             objects: s.objects.len(),
             failed_objects: s.errors.clone(),
             grasps: t.grasps,
@@ -142,9 +145,11 @@ impl ModelRow {
             let kappa = l.cohen_kappa.map_or("–".into(), |k| format!("{k:.3}"));
             format!("{balanced} / {kappa} (n={})", l.n)
         });
+        // A row of another engine than MuJoCo says so beside its protocol.
+        let protocol = if self.engine.starts_with("mujoco ") { self.protocol.clone() } else { format!("{} on {}", self.protocol, self.engine) };
         [
             self.model.clone(),
-            self.protocol.clone(),
+            protocol,
             objects,
             self.grasps.to_string(),
             interval(&self.success, percent),
@@ -240,7 +245,7 @@ fn caption(rows: &[ModelRow]) -> String {
         shared(&|r| r.seed.to_string(), "seed"),
         shared(&|r| r.gripper.clone(), "gripper"),
         shared(&|r| r.mjgrasp_version.clone(), "mjgrasp"),
-        shared(&|r| r.mujoco_version.clone(), "MuJoCo"),
+        shared(&|r| r.engine.clone(), "engine"),
         format!("95 % intervals: Wilson for rates, bootstrap over objects for differences ({DIFFERENCE_RESAMPLES} resamples, seed {DIFFERENCE_SEED})"),
     ]
     .join(" · ")
@@ -315,7 +320,7 @@ impl TableExport for Csv {
     fn render(&self, table: &Table) -> Result<String> {
         let mut out = String::from(
             "model,protocol,seed,gripper,mjgrasp_version,mujoco_version,objects,failed_objects,grasps,success,success_low,success_high,\
-             labelled,balanced_accuracy,precision,recall,cohen_kappa,robust_absolute,robust_relative,fc_absolute,fc_relative,emd_mean,emd_std,emd_dataset_mean\n",
+             labelled,balanced_accuracy,precision,recall,cohen_kappa,robust_absolute,robust_relative,fc_absolute,fc_relative,emd_mean,emd_std,emd_dataset_mean,engine\n",
         );
         let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
         let quoted = |s: &str| format!("\"{}\"", s.replace('"', "\"\""));
@@ -346,6 +351,7 @@ impl TableExport for Csv {
                 num(r.emd_mean),
                 num(r.emd_std),
                 num(r.emd_dataset_mean),
+                quoted(&r.engine),
             ];
             let _ = writeln!(out, "{}", fields.join(","));
         }
