@@ -47,6 +47,9 @@ fn rapier_records_are_the_same_bytes_with_one_and_two_threads_and_after_a_kill_a
     assert_eq!(summary["engine"]["rapier"]["friction_combine"], "max");
     assert_eq!(summary["engine"]["rapier"]["values_from"], "protocol");
     assert_eq!(json(&one.join("run.json"))["engine"], "rapier");
+    let timings = read_jsonl(&one.join("timings.jsonl"));
+    let objects: Vec<&serde_json::Value> = timings.iter().filter(|t| t["kind"] == "object").collect();
+    assert!(objects.len() == 5 && objects.iter().all(|t| t["engine"]["name"] == "rapier"), "{objects:?}");
 
     // A real kill -9 in the middle of the run, then the same command: the same bytes.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_mjgrasp")).args(eval_args(&dataset, &killed, "rapier", "1")).spawn().unwrap();

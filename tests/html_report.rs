@@ -24,6 +24,14 @@ fn chromium() -> Option<PathBuf> {
 
 /// Loads `page#hash` and returns what `mode` (`--dump-dom` or `--screenshot=FILE`) printed, and stderr.
 fn browse(browser: &Path, page: &Path, hash: &str, mode: &str) -> (String, String) {
+    browse_in(browser, page, hash, mode, "1280,900")
+}
+
+/// [`browse`] in a window of `size` (`width,height`). A page taller than the window is scrolled to
+/// its viewer, and headless Chromium's screenshot of a scrolled page comes out blank: a long page
+/// is shot in a window that holds it.
+fn browse_in(browser: &Path, page: &Path, hash: &str, mode: &str, size: &str) -> (String, String) {
+    let window = format!("--window-size={size}");
     let url = format!("file://{}#{hash}", page.display());
     let out = Command::new(browser)
         .args([
@@ -32,7 +40,7 @@ fn browse(browser: &Path, page: &Path, hash: &str, mode: &str) -> (String, Strin
             "--use-angle=swiftshader",
             "--hide-scrollbars",
             "--host-resolver-rules=MAP * ~NOTFOUND",
-            "--window-size=1280,900",
+            &window,
             "--virtual-time-budget=20000",
             mode,
             &url,
@@ -242,14 +250,15 @@ fn the_comparison_page_shows_both_engines_and_draws_a_disagreement_side_by_side(
     assert!(replays[0][1].starts_with("A (mujoco)") && replays[1][1].starts_with("B (rapier)"), "{replays:?}");
     assert_eq!((&replays[0][2], &replays[0][3]), (&replays[1][2], &replays[1][3]), "one grasp per pair");
     assert!(dom.contains("left A (mujoco)") && dom.contains("right B (rapier)"), "the viewer's title names both sides");
+    // The canvas where the viewer says it is once the moment is drawn, in a window that holds the page.
+    let (tall, _) = browse_in(&browser, &page, "replay=0&at=close:1", "--dump-dom", "1280,4000");
+    let rect: Vec<usize> = html_attribute(&tall, "data-canvas-rect").expect("the viewer's canvas rect").split(',').map(|v| v.parse().unwrap()).collect();
     let shot = dir.path().join("pair.png");
-    browse(&browser, &page, "replay=0&at=close:1", &format!("--screenshot={}", shot.display()));
-    let (empty_shot, image) = (dir.path().join("empty.png"), read_png(&shot));
-    browse(&browser, &page, "replay=none", &format!("--screenshot={}", empty_shot.display()));
-    let canvas = background_box(&read_png(&empty_shot));
-    let (x0, y0, x1, y1) = canvas;
-    let third = (x1 - x0) * 9 / 20;
-    let (left, right) = (share(&image, (x0, y0, x0 + third, y1), orange), share(&image, (x1 - third, y0, x1, y1), orange));
-    eprintln!("canvas {canvas:?}: object left {left:.4}, right {right:.4}");
+    browse_in(&browser, &page, "replay=0&at=close:1", &format!("--screenshot={}", shot.display()), "1280,4000");
+    let image = read_png(&shot);
+    let (x0, y0, x1, y1) = (rect[0], rect[1], rect[0] + rect[2] - 1, rect[1] + rect[3] - 1);
+    let width = (x1 - x0) * 9 / 20;
+    let (left, right) = (share(&image, (x0, y0, x0 + width, y1), orange), share(&image, (x1 - width, y0, x1, y1), orange));
+    eprintln!("canvas {rect:?}: object left {left:.4}, right {right:.4}");
     assert!(left > 0.002 && right > 0.002, "both trials' objects are drawn, side by side: {left} {right}");
 }

@@ -96,6 +96,7 @@ impl Job for TrialJob<'_> {
             decomposition_cached: object.timings.decomposition_cached,
             compile_seconds,
             grasps: todo.len(),
+            engine: options.engine.info(),
         };
         let context = RecordContext {
             object: name.clone(),

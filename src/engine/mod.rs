@@ -175,13 +175,6 @@ impl ObjectWorld {
         })
     }
 
-    pub fn kind(&self) -> EngineKind {
-        match self {
-            ObjectWorld::Mujoco(_) => EngineKind::Mujoco,
-            ObjectWorld::Rapier(_) => EngineKind::Rapier,
-        }
-    }
-
     /// A worker's own engine over this scene.
     pub fn instance(&self) -> Box<dyn Engine> {
         match self {

@@ -165,10 +165,6 @@ impl RapierWorld {
         Ok(RapierWorld { prototype: Arc::new(Prototype { scene, settings, drive, layout, hand, fingers, object }) })
     }
 
-    pub fn settings(&self) -> &RapierSettings {
-        &self.prototype.settings
-    }
-
     pub fn instance(&self) -> RapierEngine {
         let mut engine = RapierEngine {
             prototype: Arc::clone(&self.prototype),

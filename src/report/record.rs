@@ -52,7 +52,7 @@ pub struct GraspRecord {
     pub engine: EngineInfo,
 }
 
-fn legacy_engine() -> EngineInfo {
+pub(crate) fn legacy_engine() -> EngineInfo {
     EngineInfo::legacy_mujoco(crate::MUJOCO_VERSION)
 }
 

@@ -12,6 +12,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::engine::EngineInfo;
 use crate::report::jsonl::RecordWriter;
 
 pub const TIMINGS_FILE: &str = "timings.jsonl";
@@ -33,10 +34,13 @@ pub struct ObjectTiming {
     /// The convex decomposition, or reading it from the cache.
     pub decomposition_seconds: f64,
     pub decomposition_cached: bool,
-    /// Scene generation and MuJoCo's compiler.
+    /// Scene generation and MuJoCo's compiler (and, for rapier, building its shapes).
     pub compile_seconds: f64,
     /// Grasps this run simulated for it.
     pub grasps: usize,
+    /// The engine its grasps ran on (absent before 0.12: MuJoCo).
+    #[serde(default = "crate::report::record::legacy_engine")]
+    pub engine: EngineInfo,
 }
 
 impl ObjectTiming {
@@ -210,8 +214,15 @@ mod tests {
         for row in [grasp(1, 2.0), grasp(0, 3.0)] {
             w.write(&row).unwrap();
         }
-        let object =
-            ObjectTiming { object: "a".into(), read_seconds: 0.5, decomposition_seconds: 4.0, decomposition_cached: false, compile_seconds: 0.5, grasps: 2 };
+        let object = ObjectTiming {
+            object: "a".into(),
+            read_seconds: 0.5,
+            decomposition_seconds: 4.0,
+            decomposition_cached: false,
+            compile_seconds: 0.5,
+            grasps: 2,
+            engine: crate::engine::EngineKind::Mujoco.info(),
+        };
         w.write(&TimingRow::Object(object)).unwrap();
         w.flush().unwrap();
         let times = read_timings(&path).unwrap();
