@@ -4,14 +4,14 @@
 //!
 //! How the scene maps (docs/engines.md): the hand is a kinematic body that follows the protocol's
 //! hand target as a critically damped spring of the weld's time constant (MuJoCo's hand follows
-//! its target through that soft weld); each finger is
-//! a dynamic body on a prismatic impulse joint of the hand, with the joint's limits, its damping
-//! as a velocity motor, and the protocol's finger drive (a force along the axis for `motor`, a
-//! force-limited position motor for `force_limited_position`); the object is a dynamic body of
-//! convex parts with the scene's mass and inertia and CCD on. Gravity is zero, as in the MJCF;
-//! the protocol's gravity reaches the object as a force at its COM. Friction is Coulomb with the
-//! larger of two coefficients (MuJoCo's rule), sleeping off, contact recycling and clustering off
-//! (their tolerances are the size of a pad), contact softness from the protocol's `solref`.
+//! its target through that soft weld); each finger is a dynamic body on a prismatic impulse joint
+//! of the hand, with the joint's limits, its damping as a velocity motor, and the protocol's
+//! finger drive (a force along the axis for `motor`, a force-limited position motor for
+//! `force_limited_position`); the object is a dynamic body of convex parts with the scene's mass
+//! and inertia and CCD on. Gravity is zero, as in the MJCF; the protocol's gravity reaches the
+//! object as a force at its COM. Friction is Coulomb with the larger of two coefficients (MuJoCo's
+//! rule), sleeping off, contact recycling and clustering off (their tolerances are the size of a
+//! pad), contacts as stiff as MuJoCo's from `solref` and `solimp`.
 
 use std::sync::Arc;
 
