@@ -12,6 +12,7 @@ pub mod cli;
 pub mod demo;
 pub mod engine;
 pub mod export;
+pub mod folder_lock;
 pub mod geometry;
 pub mod inputs;
 pub mod layout;

@@ -52,6 +52,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunSummary> {
     let mut shards: Vec<ShardOutput> = dirs.iter().map(|d| ShardOutput::open(d)).collect::<Result<_>>()?;
     check_complete_set(&mut shards)?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let _lock = crate::folder_lock::lock_folder(out)?;
     let mut writer = RecordWriter::resume(&out.join(RESULTS_FILE), 0)?;
     let longest = shards.iter().map(|s| s.summary.inputs.len()).max().unwrap_or(0);
     let mut total = TallyCounter::for_protocol(&shards[0].summary.protocol);

@@ -1,5 +1,6 @@
 //! The second engine end to end, on the demo objects: `--engine rapier` records say so and are the
-//! same bytes with 1 and 2 threads and after a kill -9 and resume; a run of one engine does not
+//! same bytes with 1 and 2 threads and after a kill -9 and resume (a second writer on the folder
+//! refused meanwhile, the dead one's lock found and passed); a run of one engine does not
 //! resume as the other; `compare` states what differs between two runs, refuses other geometry
 //! unless asked, and reads another engine's CSV verdicts; `export-scene` writes the trials so that
 //! the rapier world rebuilt from the file alone gives `--engine rapier`'s verdicts; a simulation
@@ -58,11 +59,21 @@ fn rapier_records_are_the_same_bytes_with_one_and_two_threads_and_after_a_kill_a
     while lines(&killed.join("grasps.jsonl")) < 8 && started.elapsed() < Duration::from_secs(120) {
         std::thread::sleep(Duration::from_millis(20));
     }
+    // While it writes, a second writer on the folder is refused at once, naming the first.
+    let second = mjgrasp(&eval_args(&dataset, &killed, "rapier", "1"));
+    assert_eq!(second.status.code(), Some(2));
+    assert!(
+        stderr(&second).contains("another mjgrasp is writing to this folder") && stderr(&second).contains(&format!("pid {}", child.id())),
+        "{}",
+        stderr(&second)
+    );
     child.kill().unwrap();
     child.wait().unwrap();
     let kept = lines(&killed.join("grasps.jsonl"));
     assert!((8..30).contains(&kept), "killed after {kept} records");
-    eval(&dataset, &killed, "rapier", "2");
+    let resumed = mjgrasp(&eval_args(&dataset, &killed, "rapier", "2"));
+    assert!(resumed.status.success(), "{}", stderr(&resumed));
+    assert!(stderr(&resumed).contains("the lock of an earlier writer that ended without releasing it"), "{}", stderr(&resumed));
     assert_eq!(std::fs::read(killed.join("grasps.jsonl")).unwrap(), bytes, "a resumed rapier run differs from an unbroken one");
 
     // The folder is rapier's: MuJoCo does not resume it.

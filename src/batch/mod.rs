@@ -112,6 +112,8 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     }
     let clock = RunClock::start();
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
+    // Held until the summary is written: no second writer doubles the records.
+    let _lock = crate::folder_lock::lock_folder(&options.out_dir)?;
     RunSettings::of(options).check_or_write(&options.out_dir.join(SETTINGS_FILE))?;
     let results_path = options.out_dir.join(RESULTS_FILE);
     let mut finished = Finished::read(&results_path, options)?;
