@@ -3,7 +3,8 @@
 //! takes fewer) under `acronym` and `lift`: grasps per CPU-second, µs per engine step, steps per
 //! grasp, the speed ratio, and how often the two engines' verdicts agree.
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::time::Instant;
 
 use mjgrasp::engine::EngineKind;
@@ -12,32 +13,10 @@ use mjgrasp::geometry::decomposition::{Decomposer, DecompositionParams, Isolatio
 use mjgrasp::inputs::acronym::read_acronym;
 use mjgrasp::object::PreparedObject;
 use mjgrasp::protocol::Protocol;
+use mjgrasp::report::timings::process_cpu_seconds;
 use mjgrasp::scene::gripper::Gripper;
 use mjgrasp::sim::trial::run_trial;
 use rayon::prelude::*;
-
-fn mug(grasps: usize) -> (PathBuf, PathBuf) {
-    let root = std::env::var_os("MJGRASP_ACRONYM").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
-    let h5 = root.join("grasps/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
-    if h5.is_file() {
-        return (h5, root);
-    }
-    let demo = std::env::temp_dir().join("mjgrasp-bench-engines-demo");
-    mjgrasp::demo::write_demo_dataset(&demo, grasps, 0).expect("demo data set");
-    (demo.join("grasps/Mug_demo_mug_1.0.h5"), demo)
-}
-
-/// CPU seconds of this process so far (all threads).
-fn cpu_seconds() -> f64 {
-    // SAFETY: getrusage fills the struct it is given.
-    let usage = unsafe {
-        let mut usage = std::mem::zeroed::<libc::rusage>();
-        libc::getrusage(libc::RUSAGE_SELF, &mut usage);
-        usage
-    };
-    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    seconds(usage.ru_utime) + seconds(usage.ru_stime)
-}
 
 struct Measured {
     cpu: f64,
@@ -49,7 +28,7 @@ struct Measured {
 fn run(object: &PreparedObject, protocol: &Protocol, engine: EngineKind, grasps: usize) -> Measured {
     let world = object.world(protocol, &Gripper::default(), engine).expect("scene builds");
     let grasps = &object.source.grasps[..grasps.min(object.source.grasps.len())];
-    let (cpu, wall) = (cpu_seconds(), Instant::now());
+    let (cpu, wall) = (process_cpu_seconds(), Instant::now());
     let outcomes: Vec<(u64, bool)> = grasps
         .par_iter()
         .enumerate()
@@ -57,12 +36,12 @@ fn run(object: &PreparedObject, protocol: &Protocol, engine: EngineKind, grasps:
         .map(|o| (o.steps, o.success))
         .collect();
     let steps = outcomes.iter().map(|o| o.0).sum::<u64>() * u64::from(protocol.physics.substeps);
-    Measured { cpu: cpu_seconds() - cpu, wall: wall.elapsed().as_secs_f64(), steps, verdicts: outcomes.iter().map(|o| o.1).collect() }
+    Measured { cpu: process_cpu_seconds() - cpu, wall: wall.elapsed().as_secs_f64(), steps, verdicts: outcomes.iter().map(|o| o.1).collect() }
 }
 
 fn main() {
     let grasps: usize = std::env::var("MJGRASP_BENCH_GRASPS").ok().and_then(|v| v.parse().ok()).unwrap_or(2000);
-    let (h5, root) = mug(grasps);
+    let (h5, root) = common::sample_mug("mjgrasp-bench-engines-demo", grasps);
     let source = read_acronym(&h5, &root).expect("mug h5");
     let decomposer = Decomposer::new(DecompositionParams::default(), Isolation::InProcess, HullCache::new(default_cache_dir()), 1);
     let object = PreparedObject::load(source, &decomposer).expect("mug");

@@ -1,7 +1,8 @@
 //! `cargo bench`: grasps per second on the ACRONYM sample mug (or the demo mug when the dev set
 //! is absent) for every protocol, on 1 and 2 threads, with steps per grasp and µs per mj_step.
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::time::Instant;
 
 use mjgrasp::engine::EngineKind;
@@ -15,17 +16,6 @@ use mjgrasp::sim::trial::run_trial;
 use rayon::prelude::*;
 
 const GRASPS: usize = 200;
-
-fn mug() -> (PathBuf, PathBuf) {
-    let root = std::env::var_os("MJGRASP_ACRONYM").map(PathBuf::from).unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/acronym"));
-    let h5 = root.join("grasps/Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903.h5");
-    if h5.is_file() {
-        return (h5, root);
-    }
-    let demo = std::env::temp_dir().join("mjgrasp-bench-demo");
-    mjgrasp::demo::write_demo_dataset(&demo, GRASPS, 0).expect("demo data set");
-    (demo.join("grasps/Mug_demo_mug_1.0.h5"), demo)
-}
 
 /// (seconds, total steps, seconds spent in grasp analytics) for the first `GRASPS` grasps on
 /// `threads` threads.
@@ -51,7 +41,7 @@ fn run(object: &PreparedObject, protocol: &Protocol, threads: usize) -> (f64, u6
 }
 
 fn main() {
-    let (h5, root) = mug();
+    let (h5, root) = common::sample_mug("mjgrasp-bench-demo", GRASPS);
     let source = read_acronym(&h5, &root).expect("mug h5");
     let decomposer = Decomposer::new(DecompositionParams::default(), Isolation::InProcess, HullCache::new(default_cache_dir()), 1);
     let object = PreparedObject::load(source, &decomposer).expect("mug");

@@ -177,7 +177,7 @@ fn the_rapier_world_rebuilt_from_an_export_gives_the_engines_verdicts_and_comman
     for grasp in &scene.grasps {
         let record = records.iter().find(|r| r["grasp_index"] == grasp.grasp_index).unwrap();
         let mut engine = world.instance();
-        let outcome = run_trial(&mut engine, &scene.protocol, &ExportedScene::hand_start(grasp), grasp.seed, 1_000_000);
+        let outcome = run_trial(&mut engine, &scene.protocol, &grasp.hand_start.pose(), grasp.seed, 1_000_000);
         let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
         assert_eq!((outcome.success, stage), (record["success"] == true, record["failed_stage"].as_str()), "grasp {}", grasp.grasp_index);
 
@@ -186,9 +186,9 @@ fn the_rapier_world_rebuilt_from_an_export_gives_the_engines_verdicts_and_comman
         assert_eq!(commands.len() as u64, grasp.steps * u64::from(scene.protocol.physics.substeps), "grasp {}", grasp.grasp_index);
         let mut recorded = world.instance();
         let mut recording = Recording::new(&mut recorded);
-        run_trial(&mut recording, &scene.protocol, &ExportedScene::hand_start(grasp), grasp.seed, 1_000_000);
+        run_trial(&mut recording, &scene.protocol, &grasp.hand_start.pose(), grasp.seed, 1_000_000);
         let mut replayed = world.instance();
-        replayed.reset(&ExportedScene::hand_start(grasp));
+        replayed.reset(&grasp.hand_start.pose());
         for command in &commands {
             replayed.command(command);
             replayed.step();

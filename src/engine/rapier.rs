@@ -25,7 +25,7 @@ use crate::geometry::pose::Pose;
 use crate::protocol::Protocol;
 use crate::protocol::physics::FingerDrive;
 use crate::protocol::rapier::RapierPhysics;
-use crate::scene::neutral::{Body, Finger, NeutralScene, ShapeKind, to_pose};
+use crate::scene::neutral::{Body, Finger, NeutralScene, ShapeKind};
 
 /// The rapier settings a run uses, recorded in its summary. They are derived from the protocol
 /// (timestep, softness, condim, and its `rapier` block) by [`RapierSettings::for_protocol`]; the
@@ -200,7 +200,7 @@ fn colliders(body: &Body, part: u128, groups: rp::InteractionGroups, friction_sc
                     }
                 }
             };
-            let mut pose = to_rapier(&to_pose(&shape.pose));
+            let mut pose = to_rapier(&shape.pose.pose());
             if matches!(shape.kind, ShapeKind::Cylinder { .. }) {
                 pose.rotation *= rp::Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2);
             }
@@ -232,7 +232,7 @@ fn vector(v: rp::Vector) -> Vector3<f64> {
 
 fn mass_properties(body: &Body) -> rp::MassProperties {
     let inertial = &body.inertial;
-    let frame = to_rapier(&to_pose(&inertial.frame));
+    let frame = to_rapier(&inertial.frame.pose());
     let [ix, iy, iz] = inertial.principal_inertia;
     rp::MassProperties::with_principal_inertia_frame(frame.translation, inertial.mass, rp::Vector::new(ix, iy, iz), frame.rotation)
 }
@@ -292,7 +292,7 @@ impl RapierEngine {
         let to_axis =
             UnitQuaternion::rotation_between(&Vector3::x(), &axis).unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
         let on_finger = Pose::from_parts(Translation3::identity(), to_axis);
-        let on_hand = to_pose(&finger.frame_at_reference) * on_finger;
+        let on_hand = finger.frame_at_reference.pose() * on_finger;
         let mut joint = rp::GenericJointBuilder::new(rp::JointAxesMask::LOCKED_PRISMATIC_AXES)
             .local_frame1(to_rapier(&on_hand))
             .local_frame2(to_rapier(&on_finger))
@@ -386,7 +386,7 @@ impl Engine for RapierEngine {
         self.attach(&prototype.hand, self.hand);
         for i in 0..2 {
             let finger = &scene.fingers[i];
-            let pose = hand * to_pose(&finger.frame_at_reference);
+            let pose = hand * finger.frame_at_reference.pose();
             let body = rp::RigidBodyBuilder::dynamic().pose(to_rapier(&pose)).additional_mass_properties(mass_properties(&finger.body)).can_sleep(sleeping);
             self.fingers[i] = self.world.bodies.insert(body);
             self.attach(&prototype.fingers[i], self.fingers[i]);

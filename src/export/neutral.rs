@@ -17,7 +17,7 @@ use crate::engine::recording::Recording;
 use crate::engine::{Command, EngineInfo, EngineKind, ObjectWorld};
 use crate::geometry::decomposition::Decomposer;
 use crate::geometry::mesh::TriMesh;
-use crate::geometry::pose::Pose;
+use crate::geometry::pose::pose_from_mj;
 use crate::inputs::dataset::object_stem;
 use crate::inputs::manifest::GraspSets;
 use crate::inputs::object::read_object;
@@ -128,7 +128,7 @@ pub fn export_neutral_scene(request: &ExportRequest, protocol: &Protocol, grippe
         grasps.push(ExportedGrasp {
             grasp_index: index,
             seed,
-            hand_start: local_pose(&poses[index]),
+            hand_start: LocalPose::of(&poses[index]),
             commands: file,
             steps: outcome.steps,
             success: outcome.success,
@@ -174,16 +174,6 @@ impl ExportedScene {
     pub fn rapier_world(&self) -> Result<RapierWorld> {
         RapierWorld::new(self.world.clone(), &self.protocol)
     }
-
-    /// A grasp's start pose.
-    pub fn hand_start(grasp: &ExportedGrasp) -> Pose {
-        crate::scene::neutral::to_pose(&grasp.hand_start)
-    }
-}
-
-fn local_pose(pose: &Pose) -> LocalPose {
-    let (t, q) = (pose.translation.vector, pose.rotation);
-    LocalPose { position: [t.x, t.y, t.z], quaternion: [q.w, q.i, q.j, q.k] }
 }
 
 /// A trial's commands, one row per step; numbers as Rust prints them (they read back exactly).
@@ -223,9 +213,8 @@ pub fn read_commands(path: &Path) -> Result<Vec<Command>> {
         if v.len() != 14 {
             bail!("{}: line {}: {} columns, not 14", path.display(), i + 1, v.len());
         }
-        let pose = LocalPose { position: [v[2], v[3], v[4]], quaternion: [v[5], v[6], v[7], v[8]] };
         commands.push(Command {
-            hand_target: crate::scene::neutral::to_pose(&pose),
+            hand_target: pose_from_mj(&[v[2], v[3], v[4]], &[v[5], v[6], v[7], v[8]]),
             fingers: [v[9], v[10]],
             object_force: nalgebra::Vector3::new(v[11], v[12], v[13]),
         });
@@ -238,7 +227,7 @@ fn parts_mesh(scene: &NeutralScene) -> Result<TriMesh> {
     let mut mesh = TriMesh { vertices: Vec::new(), triangles: Vec::new() };
     for shape in &scene.object.shapes {
         let ShapeKind::ConvexHull { points } = &shape.kind else { continue };
-        let pose = crate::scene::neutral::to_pose(&shape.pose);
+        let pose = shape.pose.pose();
         let input: Vec<parry3d_f64::math::Vector> = points.iter().map(|p| parry3d_f64::math::Vector::new(p[0], p[1], p[2])).collect();
         let (vertices, triangles) = parry3d_f64::transformation::convex_hull(&input);
         let base = mesh.vertices.len() as u32;

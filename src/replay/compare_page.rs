@@ -11,11 +11,10 @@ use anyhow::Result;
 
 use super::page::{Chosen, ReplaySet, replay_sets};
 use crate::geometry::decomposition::Isolation;
+use crate::report::RESULTS_FILE;
 use crate::report::compare::{Comparison, Disagreement, GroupAgreement, ReadSide, Side, estimate};
 use crate::report::html::{PageReplay, close_page, escape, notes, open_page, replays_section};
 use crate::report::jsonl::for_each_record;
-use crate::report::summary::RunSummary;
-use crate::report::{RESULTS_FILE, SUMMARY_FILE};
 
 /// A comparison page to write.
 pub struct ComparePageRequest<'a> {
@@ -40,20 +39,11 @@ pub fn write_compare_page(request: &ComparePageRequest, worker: &Isolation) -> R
     let chosen = choose_disagreements(&c.disagreements, request.replays);
     let names = [side_name("A", &c.a_side.engines), side_name("B", &c.b_side.engines)];
     let mut replay_notes = Vec::new();
-    let mut summaries = Vec::new();
+    let mut sets = Vec::new();
     for (side, name) in [request.a, request.b].into_iter().zip(&names) {
         match &side.run {
-            Some(run) if run.join(SUMMARY_FILE).is_file() => summaries.push(Some((run.clone(), RunSummary::read(&run.join(SUMMARY_FILE))?))),
-            _ => {
-                replay_notes.push(format!("{name} is not a local mjgrasp run folder ({}): its verdicts are listed, not replayed", side.path.display()));
-                summaries.push(None);
-            }
-        }
-    }
-    let mut sets = Vec::new();
-    for (summary, name) in summaries.iter().zip(&names) {
-        if let Some((run, summary)) = summary {
-            sets.push(ReplaySet { model: name, run, summary, chosen: records_of(run, &chosen)? });
+            Some((run, summary)) => sets.push(ReplaySet { model: name, run, summary, chosen: records_of(run, &chosen)? }),
+            None => replay_notes.push(format!("{name} is not a local mjgrasp run folder ({}): its verdicts are listed, not replayed", side.path.display())),
         }
     }
     let folder = request.out.parent().unwrap_or(Path::new(".")).join("replays");

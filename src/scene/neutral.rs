@@ -5,10 +5,10 @@
 //! It is read from the compiled MuJoCo model of the scene (`engine::mujoco::neutral`), so that
 //! another engine gets exactly the geometry MuJoCo collides; `mjgrasp export-scene` writes it.
 
-use nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::pose::Pose;
+use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
 
 /// What a trial knows of the hand and object, whatever the engine.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,10 +29,15 @@ pub struct LocalPose {
     pub quaternion: [f64; 4],
 }
 
-/// The pose a [`LocalPose`] describes.
-pub fn to_pose(pose: &LocalPose) -> Pose {
-    let [w, x, y, z] = pose.quaternion;
-    Pose::from_parts(Translation3::from(Vector3::from(pose.position)), UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)))
+impl LocalPose {
+    pub fn of(pose: &Pose) -> Self {
+        LocalPose { position: pose.translation.vector.into(), quaternion: mj_quat(&pose.rotation) }
+    }
+
+    /// The pose it describes.
+    pub fn pose(&self) -> Pose {
+        pose_from_mj(&self.position, &self.quaternion)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -119,7 +124,7 @@ pub struct NeutralScene {
 }
 
 impl NeutralScene {
-    /// The description of the scene `world` compiled.
+    /// What the protocol stages need to know of this scene.
     pub fn layout(&self) -> Layout {
         Layout { tcp: self.tcp.into(), open_width: self.fingers[0].range[1], object_mass: self.object.inertial.mass, object_radius: self.object_radius }
     }

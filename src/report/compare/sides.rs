@@ -87,9 +87,6 @@ pub struct Side {
     /// Each object's parts hash, from a run's summary.
     #[serde(default)]
     pub parts: BTreeMap<String, String>,
-    /// Where each object's file is, from a run's summary (replays need it).
-    #[serde(skip)]
-    pub sources: BTreeMap<String, PathBuf>,
 }
 
 impl Side {
@@ -120,15 +117,15 @@ fn insert_sorted<T: Ord>(list: &mut Vec<T>, item: T) {
 /// A side read: what it is, and its verdicts by (object, grasp index) in file order.
 pub struct ReadSide {
     pub path: PathBuf,
-    /// The run folder when the side is one (replays are made from it).
-    pub run: Option<PathBuf>,
+    /// The run folder and its summary when the side is a finished run (replays are made from it).
+    pub run: Option<(PathBuf, RunSummary)>,
     pub side: Side,
     pub verdicts: Vec<Verdict>,
 }
 
 /// Reads a side: an output folder, a records file or a verdicts file (`.csv`: CSV, else JSONL).
 pub fn read_side(path: &Path) -> Result<ReadSide> {
-    let (results, run) = if path.is_dir() { (path.join(RESULTS_FILE), Some(path.to_path_buf())) } else { (path.to_path_buf(), None) };
+    let (results, folder) = if path.is_dir() { (path.join(RESULTS_FILE), Some(path)) } else { (path.to_path_buf(), None) };
     let csv = results.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     let mut side = Side::default();
     let mut verdicts = Vec::new();
@@ -147,13 +144,14 @@ pub fn read_side(path: &Path) -> Result<ReadSide> {
         read_jsonl(&results, &mut each)?
     }
     side.source = Some(if csv { Source::Csv } else { Source::Records });
-    let summary = run.as_ref().map(|r| r.join(SUMMARY_FILE)).filter(|s| s.is_file());
-    if let Some(path) = summary {
-        let summary = RunSummary::read(&path)?;
+    let summary_file = folder.map(|f| f.join(SUMMARY_FILE)).filter(|s| s.is_file());
+    let mut run = None;
+    if let Some(file) = summary_file {
+        let summary = RunSummary::read(&file)?;
         side.source = Some(Source::Run);
         side.gripper = Some(summary.gripper.name.clone());
         side.parts = summary.objects.iter().filter_map(|o| Some((o.object.clone(), o.geometry.parts_hash.clone()?))).collect();
-        side.sources = summary.sources.clone();
+        run = folder.map(|f| (f.to_path_buf(), summary));
     }
     Ok(ReadSide { path: results, run, side, verdicts })
 }
