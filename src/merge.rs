@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use crate::report::jsonl::RecordWriter;
+use crate::inputs::fingerprint::check_unchanged;
+use crate::report::jsonl::{RecordWriter, UniqueRecords};
 use crate::report::record::GraspRecord;
 use crate::report::summary::{RunSummary, TallyCounter};
 use crate::report::timings::RunTiming;
@@ -18,6 +19,9 @@ struct ShardOutput {
     dir: PathBuf,
     summary: RunSummary,
     lines: std::iter::Peekable<Lines<BufReader<File>>>,
+    /// Lines taken so far, and each grasp's first record (a grasp is merged once).
+    taken: usize,
+    unique: UniqueRecords,
 }
 
 impl ShardOutput {
@@ -26,7 +30,7 @@ impl ShardOutput {
         let summary = RunSummary::read(&path).context("is the shard finished?")?;
         let results = dir.join(RESULTS_FILE);
         let file = File::open(&results).with_context(|| format!("{}: cannot open", results.display()))?;
-        Ok(ShardOutput { dir: dir.to_path_buf(), summary, lines: BufReader::new(file).lines().peekable() })
+        Ok(ShardOutput { dir: dir.to_path_buf(), summary, lines: BufReader::new(file).lines().peekable(), taken: 0, unique: UniqueRecords::new(&results) })
     }
 
     /// The next record lines while they belong to `object`, verbatim.
@@ -41,7 +45,10 @@ impl ShardOutput {
             }
             let line = line.clone();
             self.lines.next();
-            taken.push((line, record));
+            self.taken += 1;
+            if self.unique.first(&record, &line, self.taken)? {
+                taken.push((line, record));
+            }
         }
         Ok(taken)
     }
@@ -81,10 +88,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<RunSummary> {
         }
     }
     writer.flush()?;
+    shards.iter().for_each(|s| s.unique.warn_dropped());
     let first = &shards[0].summary;
     let timings: Vec<RunTiming> = shards.iter().filter_map(|s| s.summary.timing).collect();
     let sources = shards.iter().flat_map(|s| s.summary.sources.clone()).collect();
-    let merged = RunSummary { shard: None, inputs, sources, objects, errors, total: total.tally(), timing: RunTiming::combined(&timings), ..first.clone() };
+    // The shards' files together; a run-level file (protocol, gripper) read with other bytes by
+    // two shards makes them two runs.
+    let input_files = shards.iter().try_fold(Vec::new(), |union, s| check_unchanged(&union, &s.summary.input_files))?;
+    let merged =
+        RunSummary { shard: None, inputs, sources, input_files, objects, errors, total: total.tally(), timing: RunTiming::combined(&timings), ..first.clone() };
     merged.write(&out.join(SUMMARY_FILE))?;
     Ok(merged)
 }

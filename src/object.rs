@@ -133,8 +133,10 @@ fn holdable_extents(mesh: &TriMesh, source: &ObjectSource) -> Result<[f64; 3]> {
     let extents = [0, 1, 2].map(|i| hi[i] - lo[i]);
     let largest = extents.iter().copied().fold(0.0, f64::max);
     if largest > MAX_EXTENT {
-        let hint = if largest > 50.0 {
+        let hint = if largest >= 100.0 {
             "is the mesh in millimetres? give the object a scale of 0.001"
+        } else if largest > 10.0 {
+            "is the mesh in millimetres, centimetres or inches? give the object a scale of 0.001, 0.01 or 0.0254"
         } else {
             "is the mesh in centimetres or inches? give the object a scale of 0.01 or 0.0254"
         };

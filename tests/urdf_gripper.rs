@@ -21,7 +21,8 @@ fn a_urdf_copy_of_the_franka_hand_gives_the_franka_verdicts() {
     for (out, extra) in [(&franka, None), (&urdf, Some(fixture()))] {
         let mut args = vec!["eval".to_string(), "--dataset".into(), data.display().to_string(), "--out".into(), out.display().to_string(), "--quiet".into()];
         if let Some(spec) = extra {
-            args.extend(["--gripper".into(), spec.display().to_string()]);
+            // ACRONYM's grasps are the Franka hand's: another gripper, even a copy, is forced.
+            args.extend(["--gripper".into(), spec.display().to_string(), "--force-gripper".into()]);
         }
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let run = mjgrasp(&args);

@@ -18,6 +18,7 @@ import json
 import os
 import sys
 import tempfile
+import warnings
 from typing import Any, Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -92,6 +93,10 @@ class Results:
         records = self._records
         #: Objects that could not be evaluated, as ``{"object": …, "error": …}`` (empty when all were).
         self.errors: list[dict[str, str]] = [dict(e) for e in self._summary["errors"]]
+        for o in self._summary["objects"]:
+            warning = (o.get("placement") or {}).get("warning")
+            if warning:
+                warnings.warn(f"{o['object']}: {warning}", stacklevel=3)
 
         def measured(key: str) -> np.ndarray:
             return np.array([np.nan if r["measurements"].get(key) is None else r["measurements"][key] for r in records], dtype=float)
@@ -251,6 +256,7 @@ def evaluate(
             protocol_json = json.dumps(protocol)
         else:
             raise ValueError(f"protocol: expected a preset name or a dict, got {type(protocol).__name__}")
+        threads, sample = _at_least_one("threads", threads), _at_least_one("sample", sample)
         callback, close = _progress_callback(progress)
         try:
             lines, summary = _native.evaluate(
@@ -277,6 +283,15 @@ def evaluate(
         finally:
             close()
     return Results(lines, summary)
+
+
+def _at_least_one(name: str, value: Optional[int]) -> Optional[int]:
+    """``value`` as a count of at least 1 (``None`` passes: the default), else a ``ValueError`` naming ``name``."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name}={value!r}: must be at least 1 (a whole number)")
+    return int(value)
 
 
 def _object_path(object: Union[PathLike, Mapping[str, Any]], scratch: str) -> str:

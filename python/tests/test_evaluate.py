@@ -117,6 +117,25 @@ def test_bad_arrays_raise_value_error_naming_the_row(demo, edit, message):
     assert time.monotonic() - started < 5, "refused before any simulation"
 
 
+@pytest.mark.parametrize("argument, value", [("threads", -1), ("sample", -1), ("sample", 2.5)])
+def test_counts_below_one_raise_value_error_naming_the_argument(demo, argument, value):
+    with pytest.raises(ValueError, match=rf"{argument}={value}: must be at least 1"):
+        mjgrasp.evaluate(demo / "grasps" / "Box_demo_box_1.0.h5", box_grasps(2), **{argument: value})
+
+
+def test_grasps_in_millimetres_raise_and_grasps_out_of_reach_warn(demo, cache):
+    box = demo / "grasps" / "Box_demo_box_1.0.h5"
+    millimetres = box_grasps(4)
+    millimetres[:, :3, 3] *= 1000.0
+    with pytest.raises(RuntimeError, match=r"are the grasp translations in millimetres\? scaled by 0.001"):
+        mjgrasp.evaluate(box, millimetres, cache=cache, decomposition=COARSE)
+    beside = box_grasps(4)
+    beside[:, 0, 3] += 0.3
+    with pytest.warns(UserWarning, match="4 of 4 grasps put the fingertips farther from the object than the hand opens"):
+        res = mjgrasp.evaluate(box, beside, cache=cache, decomposition=COARSE)
+    assert res.summary()["objects"][0]["placement"]["far"] == 4
+
+
 def test_float32_arrays_are_read_as_the_cli_reads_them(demo, cache, tmp_path):
     box = demo / "grasps" / "Box_demo_box_1.0.h5"
     grasps = box_grasps(3).astype(np.float32)
@@ -245,7 +264,8 @@ def test_report_intervals_match_an_independent_computation(demo, cache, tmp_path
 
     for name, protocol in (("lift", "lift"), ("acronym", "acronym")):
         cli("eval", "--dataset", demo, "--protocol", protocol, "--cache", cache, "--out", tmp_path / name, "--quiet", *COARSE_FLAGS)
-    cli("report", f"lift={tmp_path / 'lift'}", f"acronym={tmp_path / 'acronym'}", "--out", tmp_path / "report")
+    # Two protocols: a difference between them is computed only when asked for.
+    cli("report", f"lift={tmp_path / 'lift'}", f"acronym={tmp_path / 'acronym'}", "--out", tmp_path / "report", "--allow-different")
     table = json.loads((tmp_path / "report" / "table.json").read_text())
     rows = {row["model"]: row for row in table["models"]}
     for name, row in rows.items():

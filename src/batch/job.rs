@@ -13,6 +13,7 @@ use crate::batch::{EvalOptions, grasp_seed, resume::Finished, select};
 use crate::engine::mujoco::release_freed_memory;
 use crate::engine::{Engine, ObjectWorld};
 use crate::geometry::decomposition::Decomposer;
+use crate::geometry::placement::{Placement, likely_cause};
 use crate::geometry::pose::Pose;
 use crate::inputs::dataset::object_stem;
 use crate::inputs::object::{Loaded, read_object};
@@ -53,6 +54,7 @@ pub struct ObjectDone {
     class: String,
     geometry: GeometryStats,
     emd: Option<EmdReport>,
+    placement: Option<Placement>,
     timing: ObjectTiming,
 }
 
@@ -82,6 +84,7 @@ impl Job for TrialJob<'_> {
         let done = self.finished.done.get(&name);
         let todo: Vec<usize> = selected.iter().copied().filter(|i| done.is_none_or(|d| !d.contains(i))).collect();
         let object = PreparedObject::load(source, self.decomposer)?;
+        let placement = plausible_placement(&object, options, h5)?;
         let read_seconds = started.elapsed().as_secs_f64() - object.timings.decomposition_seconds;
         let compile_started = Instant::now();
         let world = object.world(&options.protocol, &options.gripper.gripper, options.engine)?;
@@ -110,7 +113,7 @@ impl Job for TrialJob<'_> {
         let items = todo.len();
         let PreparedObject { source, geometry, .. } = object;
         let work = ObjectWork { world, grasps: source.grasps, labels: source.labels, scores, todo, context };
-        Ok(Prepared { shared: work, info: ObjectDone { name, class, geometry, emd, timing }, items })
+        Ok(Prepared { shared: work, info: ObjectDone { name, class, geometry, emd, placement, timing }, items })
     }
 
     fn worker(&self, work: &ObjectWork) -> Box<dyn Engine> {
@@ -131,6 +134,32 @@ impl Job for TrialJob<'_> {
         let timing = GraspTiming { object: work.context.object.clone(), grasp_index: i, seconds, steps: record.steps };
         Trial { record, line, timing }
     }
+}
+
+/// Where the object's grasps put the hand: refused, with the likely cause, when the set as a
+/// whole is nowhere near the object (other units, another frame, another object); said and
+/// recorded when most grasps are out of reach.
+fn plausible_placement(object: &PreparedObject, options: &EvalOptions, file: &std::path::Path) -> Result<Option<Placement>> {
+    let gripper = &options.gripper.gripper;
+    let (depth, reach) = (gripper.fingertip_depth(), 2.0 * gripper.stroke());
+    let grasps = &object.source.grasps;
+    let Some(placement) = Placement::of(&object.mesh, grasps, depth, reach) else { return Ok(None) };
+    let grasp_file = options.grasp_sets.as_ref().and_then(|s| s.files.get(&object.source.name)).map_or(file, |g| g.as_path());
+    if placement.implausible() {
+        anyhow::bail!(
+            "{}: the grasps put the fingertips a median {:.3} m from the object ({} of {} beyond the hand's {:.0} mm opening): {}",
+            grasp_file.display(),
+            placement.median_distance_m,
+            placement.far,
+            placement.grasps,
+            1000.0 * reach,
+            likely_cause(&object.mesh, grasps, depth, reach)
+        );
+    }
+    if let Some(warning) = &placement.warning {
+        eprintln!("mjgrasp: warning: {}: {warning}", grasp_file.display());
+    }
+    Ok(Some(placement))
 }
 
 /// EMD of the evaluated generated grasps to the dataset's good grasps, and the dataset-to-dataset
@@ -229,7 +258,14 @@ impl Sink<TrialJob<'_>> for RunWriter<'_> {
                     &format!("{} grasps, {:.1}% success ({simulated} simulated)", tally.grasps, 100.0 * tally.success_rate),
                 );
                 self.total.merge(&counts);
-                self.summaries.push(ObjectSummary { object: done.name, class: done.class, tally, geometry: done.geometry, emd: done.emd });
+                self.summaries.push(ObjectSummary {
+                    object: done.name,
+                    class: done.class,
+                    tally,
+                    geometry: done.geometry,
+                    emd: done.emd,
+                    placement: done.placement,
+                });
             }
             Err(e) => {
                 let stem = object_stem(&self.objects[object]);

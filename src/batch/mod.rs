@@ -46,6 +46,8 @@ pub struct EvalOptions {
     pub protocol: Protocol,
     /// What the protocol is, as given (before the gripper's changes): records name it.
     pub protocol_id: ProtocolId,
+    /// The file the protocol was read from, when not a preset (its hash is kept with the run).
+    pub protocol_file: Option<PathBuf>,
     /// The hand, and why it judges these grasps.
     pub gripper: ChosenGripper,
     /// The physics engine every trial runs on.
@@ -114,12 +116,13 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
     // Held until the summary is written: no second writer doubles the records.
     let _lock = crate::folder_lock::lock_folder(&options.out_dir)?;
-    RunSettings::of(options).check_or_write(&options.out_dir.join(SETTINGS_FILE))?;
+    let objects = crate::shard::select(options.shard, &options.objects);
+    let inputs = resume::run_inputs(options, &objects)?;
+    let inputs = RunSettings::of(options).check_or_write(&options.out_dir.join(SETTINGS_FILE), inputs)?;
     let results_path = options.out_dir.join(RESULTS_FILE);
     let mut finished = Finished::read(&results_path, options)?;
     let records = RecordWriter::resume(&results_path, finished.complete_bytes)?;
     let timings = TimingsWriter::open(&options.out_dir.join(TIMINGS_FILE))?;
-    let objects = crate::shard::select(options.shard, &options.objects);
     let decomposer = Decomposer::new(options.decomposition.clone(), options.isolation.clone(), HullCache::new(options.cache_dir.clone()), options.threads);
     let mut writer = RunWriter::new(options, &objects, std::mem::take(&mut finished.counts), records, timings);
     let job = TrialJob { options, objects: &objects, finished: &finished, decomposer: &decomposer };
@@ -139,6 +142,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
         inputs: objects.iter().map(|h5| object_stem(h5)).collect(),
         sources: objects.iter().map(|file| (object_stem(file), absolute(file))).collect(),
         dataset: Some(absolute(&options.dataset_root)),
+        input_files: inputs,
         total: writer.total.tally(),
         objects: writer.summaries,
         errors: writer.errors,

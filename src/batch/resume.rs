@@ -11,6 +11,8 @@ use crate::batch::EvalOptions;
 use crate::engine::EngineKind;
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::conventions::FrameConvention;
+use crate::inputs::fingerprint::{InputFile, InputRole, check_unchanged};
+use crate::inputs::object::ObjectSource;
 use crate::metrics::emd::EmdParams;
 use crate::protocol::Protocol;
 use crate::report::jsonl::for_each_record;
@@ -113,28 +115,73 @@ impl RunSettings {
         Ok(Some(crate::inputs::manifest::GraspSets { format, convention: self.grasp_convention.clone(), files: files.clone() }))
     }
 
-    /// Writes the settings of a new run; for a resumed one, refuses other settings.
-    pub fn check_or_write(&self, path: &Path) -> Result<()> {
-        let json = serde_json::to_value(self)?;
-        match std::fs::read(path) {
+    /// Writes the settings of a new run and the hashes of its `inputs`; for a resumed one,
+    /// refuses other settings or an input file whose bytes changed, and keeps the hashes of the
+    /// files it adds (objects added to the run). Returns every input file the folder's records
+    /// come from.
+    pub fn check_or_write(&self, path: &Path, inputs: Vec<InputFile>) -> Result<Vec<InputFile>> {
+        let mut json = serde_json::to_value(self)?;
+        let inputs = match std::fs::read(path) {
             Ok(bytes) => {
-                let earlier: serde_json::Value = serde_json::from_slice(&bytes).with_context(|| format!("{}: unreadable run settings", path.display()))?;
-                // A run before 0.12 wrote no engine: it ran on MuJoCo.
-                let default_engine = serde_json::to_value(EngineKind::default())?;
-                let earlier_value = |k: &str| earlier.get(k).or(if k == "engine" { Some(&default_engine) } else { None });
-                let differing: Vec<&String> =
-                    json.as_object().expect("a struct").iter().filter(|(k, v)| earlier_value(k) != Some(*v)).map(|(k, _)| k).collect();
-                if !differing.is_empty() {
-                    bail!(
-                        "{}: this folder holds a run with other settings ({}); resume with the same command or choose a new --out",
-                        path.display(),
-                        differing.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", ")
-                    );
+                let mut earlier: serde_json::Value = serde_json::from_slice(&bytes).with_context(|| format!("{}: unreadable run settings", path.display()))?;
+                let earlier_inputs: Vec<InputFile> = match earlier.as_object_mut().and_then(|o| o.remove(INPUT_FILES)) {
+                    Some(value) => serde_json::from_value(value).with_context(|| format!("{}: unreadable {INPUT_FILES}", path.display()))?,
+                    None => {
+                        bail!("{}: this folder holds a run of an earlier mjgrasp, which kept no hashes of its input files; choose a new --out", path.display())
+                    }
+                };
+                self.check_same(path, &json, &earlier)?;
+                let union = check_unchanged(&earlier_inputs, &inputs)?;
+                if union == earlier_inputs {
+                    return Ok(union);
                 }
-                Ok(())
+                union
             }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(&json)?),
-            Err(e) => Err(anyhow::anyhow!("{}: cannot read: {e}", path.display())),
-        }
+            // In one order however the run began: a resumed run's summary is an uninterrupted one's.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => check_unchanged(&[], &inputs)?,
+            Err(e) => return Err(anyhow::anyhow!("{}: cannot read: {e}", path.display())),
+        };
+        json.as_object_mut().expect("a struct").insert(INPUT_FILES.into(), serde_json::to_value(&inputs)?);
+        crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(&json)?)?;
+        Ok(inputs)
     }
+
+    fn check_same(&self, path: &Path, json: &serde_json::Value, earlier: &serde_json::Value) -> Result<()> {
+        let differing: Vec<&String> = json.as_object().expect("a struct").iter().filter(|(k, v)| earlier.get(k) != Some(*v)).map(|(k, _)| k).collect();
+        if !differing.is_empty() {
+            bail!(
+                "{}: this folder holds a run with other settings ({}); resume with the same command or choose a new --out",
+                path.display(),
+                differing.iter().map(|k| k.as_str()).collect::<Vec<_>>().join(", ")
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The key of `run.json` that holds the input files' hashes.
+const INPUT_FILES: &str = "input_files";
+
+/// Every file the records of `objects` depend on, hashed: the run's protocol, convention and
+/// gripper files, and each object's file, the mesh it names and its generated grasp file. An
+/// object file that cannot be read is left for the object's own error (a run never stops for one
+/// object).
+pub fn run_inputs(options: &EvalOptions, objects: &[PathBuf]) -> Result<Vec<InputFile>> {
+    use rayon::prelude::*;
+    let mut run_files: Vec<(InputRole, PathBuf)> = options.gripper.gripper.files();
+    run_files.extend(options.protocol_file.clone().map(|f| (InputRole::Protocol, f)));
+    run_files.extend(options.grasp_sets.as_ref().and_then(|s| s.convention.as_ref()?.file.clone()).map(|f| (InputRole::Convention, f)));
+    let mut inputs: Vec<InputFile> = run_files.iter().map(|(role, file)| InputFile::read(*role, None, file)).collect::<Result<_>>()?;
+    let per_object: Vec<Vec<InputFile>> = objects
+        .par_iter()
+        .map(|object| {
+            let stem = crate::inputs::dataset::object_stem(object);
+            let mut files = vec![(InputRole::Object, object.clone())];
+            files.extend(ObjectSource::named_mesh(object, &options.dataset_root).ok().flatten().map(|mesh| (InputRole::Mesh, mesh)));
+            files.extend(options.grasp_sets.as_ref().and_then(|s| s.files.get(&stem)).map(|g| (InputRole::Grasps, g.clone())));
+            files.iter().filter_map(|(role, file)| InputFile::read(*role, Some(&stem), file).ok()).collect()
+        })
+        .collect();
+    inputs.extend(per_object.into_iter().flatten());
+    Ok(inputs)
 }

@@ -109,7 +109,7 @@ fn run_page(dir: &Path, summary: RunSummary, html: &HtmlArgs, cache: Option<Path
     }
     let run = ModelRun::parse(&dir.to_string_lossy());
     let row = ModelRow::of(&run, &summary)?;
-    let table = Table::new(vec![row.clone()], Vec::new());
+    let table = Table::new(vec![row.clone()], Vec::new(), false);
     let (runs, summaries) = (vec![run], vec![summary]);
     let plots = svg_plots(&PlotData::read(&runs, &summaries, vec![row])?)?;
     write_page(&runs, &summaries, &table, &plots, &dir.join(HTML_FILE), html, cache, worker)
@@ -243,7 +243,15 @@ fn schedule(run: &Path, workers: &[usize], count: Option<usize>) -> Result<Outco
 
 /// The tables and plots of the model runs that evaluated something; runs that evaluated nothing
 /// are named and left out, never shown as 0 %.
-fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path, html: &HtmlArgs, cache: Option<PathBuf>, worker: &Isolation) -> Result<Outcome> {
+fn report(
+    models: Vec<String>,
+    runs: Option<PathBuf>,
+    out: &Path,
+    html: &HtmlArgs,
+    cache: Option<PathBuf>,
+    allow_different: bool,
+    worker: &Isolation,
+) -> Result<Outcome> {
     let mut list: Vec<ModelRun> = models.iter().map(|m| ModelRun::parse(m)).collect();
     if let Some(dir) = runs {
         list.extend(ModelRun::discover(&dir)?);
@@ -262,7 +270,7 @@ fn report(models: Vec<String>, runs: Option<PathBuf>, out: &Path, html: &HtmlArg
     }
     let (list, summaries): (Vec<ModelRun>, Vec<_>) = kept.into_iter().unzip();
     let rows = list.iter().zip(&summaries).map(|(run, summary)| ModelRow::of(run, summary)).collect::<Result<Vec<_>>>()?;
-    let table = Table::new(rows.clone(), empty.iter().map(|(run, _)| run.name.clone()).collect());
+    let table = Table::new(rows.clone(), empty.iter().map(|(run, _)| run.name.clone()).collect(), allow_different);
     out!("{}", write_tables(&table, out)?);
     let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
     let data = PlotData::read(&list, &summaries, rows)?;
@@ -411,7 +419,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
             outln!("results: {}", out.display());
             Ok(summary.outcome())
         }
-        Command::Report { models, runs, out, html, cache } => report(models, runs, &out, &html, cache, worker),
+        Command::Report { models, runs, out, html, cache, allow_different } => report(models, runs, &out, &html, cache, allow_different, worker),
         Command::Compare { a, b, json, list, allow_different, html, replays, cache } => {
             compare(&a, &b, json, list, allow_different, html.map(|out| (out, replays)), cache, worker)
         }

@@ -95,6 +95,10 @@ pub enum Command {
         /// Decomposition cache the replays read [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
         #[arg(long)]
         cache: Option<PathBuf>,
+        /// Compute differences between runs that differ in protocol, gripper, decomposition or
+        /// versions too (the caption says so); otherwise the table says why it has none.
+        #[arg(long)]
+        allow_different: bool,
     },
     /// Compare two runs grasp by grasp: output folders, records files, or another engine's
     /// verdicts as JSONL or CSV (docs/schema.md). Runs of different geometry or grippers are

@@ -4,6 +4,7 @@ pub mod cache;
 pub mod decomposition;
 pub mod mass;
 pub mod mesh;
+pub mod placement;
 pub mod pose;
 pub mod surface_error;
 pub mod winding;

@@ -29,12 +29,23 @@ pub fn pose_from_matrix(m: &Matrix4<f64>) -> Result<Pose> {
     }
     let bottom = m.fixed_view::<1, 4>(3, 0);
     if (bottom - nalgebra::RowVector4::new(0.0, 0.0, 0.0, 1.0)).abs().max() > 1e-6 {
-        bail!("bottom row is {bottom}, expected [0 0 0 1]");
+        let row = format!("[{} {} {} {}]", bottom[0], bottom[1], bottom[2], bottom[3]);
+        let last_column_is_homogeneous = (0..3).all(|i| m[(i, 3)].abs() <= 1e-6) && (m[(3, 3)] - 1.0).abs() <= 1e-6;
+        if last_column_is_homogeneous {
+            bail!("bottom row is {row}, expected [0 0 0 1]: is the matrix transposed (translation in the bottom row, as column-major writers store it)?");
+        }
+        bail!("bottom row is {row}, expected [0 0 0 1]");
     }
     let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into();
     let deviation = (r.transpose() * r - Matrix3::identity()).abs().max();
-    if deviation > ORTHONORMAL_TOLERANCE || r.determinant() <= 0.0 {
+    if deviation > ORTHONORMAL_TOLERANCE {
         bail!("rotation is not orthonormal (max |RᵀR − I| = {deviation:.2e}, det = {:.3}; tolerance {ORTHONORMAL_TOLERANCE:.0e})", r.determinant());
+    }
+    if r.determinant() <= 0.0 {
+        bail!(
+            "rotation is a reflection (det = {:.3}): a left-handed frame, one axis flipped; a gripper pose needs det +1 (flip one axis back)",
+            r.determinant()
+        );
     }
     let rotation = UnitQuaternion::from_rotation_matrix(&nearest_rotation(&r));
     let t = Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]);
@@ -99,13 +110,17 @@ mod tests {
     }
 
     #[test]
-    fn rejects_nan_reflection_and_bad_shape() {
+    fn rejects_nan_and_bad_shape_and_names_reflections_and_transposes() {
         let mut m = Matrix4::identity();
         m[(1, 3)] = f64::NAN;
         assert!(pose_from_matrix(&m).unwrap_err().to_string().contains("NaN"));
         let mut m = Matrix4::identity();
         m[(2, 2)] = -1.0;
-        assert!(pose_from_matrix(&m).is_err());
+        assert!(pose_from_matrix(&m).unwrap_err().to_string().starts_with("rotation is a reflection (det = -1.000)"));
+        let mut m = Matrix4::identity();
+        m.fixed_view_mut::<1, 3>(3, 0).copy_from(&nalgebra::RowVector3::new(0.1, 0.0, 0.2));
+        let e = pose_from_matrix(&m).unwrap_err().to_string();
+        assert!(e.contains("bottom row is [0.1 0 0.2 1], expected [0 0 0 1]: is the matrix transposed"), "{e}");
         assert!(poses_from_rows(&[0.0; 12], &[1, 3, 4]).unwrap_err().to_string().contains("[N, 4, 4]"));
     }
 

@@ -51,6 +51,13 @@ pub fn read_acronym(h5_path: &Path, dataset_root: &Path) -> Result<ObjectSource>
     })
 }
 
+/// The mesh an ACRONYM file names, resolved against `dataset_root` (nothing else is read).
+pub fn mesh_file(h5_path: &Path, dataset_root: &Path) -> Result<std::path::PathBuf> {
+    let file = open_h5(h5_path)?;
+    let mesh_rel = read_string(&file, "object/file").with_context(|| format!("{}: object/file", h5_path.display()))?;
+    Ok(dataset_root.join(mesh_rel))
+}
+
 /// What [`write_acronym_h5`] stores: the keys of an ACRONYM file mjgrasp itself produces.
 pub struct AcronymFileContents<'a> {
     pub mesh_file: &'a str,

@@ -182,6 +182,9 @@ pub struct FrameConvention {
     pub gripper: Option<String>,
     pub rotation: [[f64; 3]; 3],
     pub translation: [f64; 3],
+    /// The convention file it was read from (a named convention has none).
+    #[serde(skip)]
+    pub file: Option<std::path::PathBuf>,
 }
 
 const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -224,7 +227,9 @@ impl FrameConvention {
     /// A named convention, or a convention file.
     pub fn resolve(text: &str) -> Result<FrameConvention> {
         match CONVENTION_PRESETS.iter().find(|p| p.0 == text) {
-            Some(&(name, gripper, rotation, translation, _)) => Ok(FrameConvention { name: name.into(), gripper: Some(gripper.into()), rotation, translation }),
+            Some(&(name, gripper, rotation, translation, _)) => {
+                Ok(FrameConvention { name: name.into(), gripper: Some(gripper.into()), rotation, translation, file: None })
+            }
             None if std::path::Path::new(text).is_file() => FrameConvention::read(std::path::Path::new(text)),
             None => bail!("{text}: neither a named convention ({}) nor a convention file", CONVENTION_PRESETS.map(|p| p.0).join(", ")),
         }
@@ -236,7 +241,7 @@ impl FrameConvention {
         let convention: FrameConvention =
             serde_json::from_str(&text).with_context(|| format!("{}: not a frame convention ({{name, rotation 3×3, translation}})", path.display()))?;
         convention.offset().with_context(|| format!("{}: convention {}", path.display(), convention.name))?;
-        Ok(convention)
+        Ok(FrameConvention { file: Some(path.to_path_buf()), ..convention })
     }
 
     /// C as a pose; its rotation must be a proper rotation.

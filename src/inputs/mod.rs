@@ -3,6 +3,7 @@
 pub mod acronym;
 pub mod conventions;
 pub mod dataset;
+pub mod fingerprint;
 pub mod grasp_file;
 pub mod manifest;
 pub mod mesh;

@@ -83,6 +83,16 @@ impl ObjectSource {
         }
     }
 
+    /// The mesh an object file names (an ACRONYM file's `object/file`, a spec's `mesh`), read
+    /// without the rest of the file; `None` for a bare mesh.
+    pub fn named_mesh(file: &Path, dataset_root: &Path) -> Result<Option<PathBuf>> {
+        match extension(file).as_deref() {
+            Some("h5") => crate::inputs::acronym::mesh_file(file, dataset_root).map(Some),
+            Some("json") => read_spec(file).map(|spec| Some(spec.mesh_path)),
+            _ => Ok(None),
+        }
+    }
+
     /// A grasp pose given in the object file's frame, in the simulation's.
     pub fn pose_in_simulation(&self, pose: &Pose) -> Pose {
         nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), self.up.into()) * pose

@@ -252,6 +252,26 @@ impl Protocol {
         }
     }
 
+    /// Refuses a stage that cannot do what it says under this protocol's physics: under the
+    /// `force_limited_position` finger drive the fingers' force is capped at the grip force (the
+    /// servo saturates there), so a stage that sets another force would run as if it did not.
+    pub fn check(&self) -> Result<(), String> {
+        let FingerDrive::ForceLimitedPosition { .. } = self.physics.finger_drive else { return Ok(()) };
+        let cap = self.grip_force;
+        let sets_force = |stage: &Stage| match stage {
+            Stage::Squeeze { force, .. } if *force != cap => Some(format!("sets {force} N")),
+            Stage::RampForce { increment, .. } if *increment != 0.0 => Some(format!("raises the force by {increment} N a step")),
+            _ => None,
+        };
+        match self.stages.iter().chain(&self.robustness).find_map(|stage| Some((stage.name(), sets_force(stage)?))) {
+            Some((name, what)) => Err(format!(
+                "stage `{name}` {what} but finger drive `force_limited_position` caps the fingers' force at the grip force ({cap} N), \
+                 so the stage would not reach the fingers: use finger drive `motor` for a force schedule, or drop the stage"
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Reads a protocol file (JSON, the layout `mjgrasp protocol NAME` prints).
     pub fn from_file(path: &std::path::Path) -> anyhow::Result<Protocol> {
         use anyhow::Context;

@@ -10,7 +10,7 @@ use base64::Engine;
 use base64::engine::general_purpose::STANDARD as BASE64;
 use serde::Serialize;
 
-use crate::report::paper::{HEADERS, Table, interval};
+use crate::report::paper::{Table, interval};
 use crate::report::plots::SvgPlot;
 use crate::report::summary::{ObjectSummary, RunSummary};
 
@@ -114,22 +114,23 @@ fn import_map() -> String {
 
 fn models_section(html: &mut String, table: &Table) {
     html.push_str("<section id=\"models\">\n<h2>Models</h2>\n<table class=\"models\">\n<thead><tr>");
-    for h in HEADERS {
+    for h in table.headers() {
         let _ = write!(html, "<th>{}</th>", escape(h));
     }
     html.push_str("</tr></thead>\n<tbody>\n");
     for row in &table.models {
         html.push_str("<tr>");
-        for cell in row.cells(" %", "±") {
+        for cell in table.row_cells(row, " %", "±") {
             let _ = write!(html, "<td>{}</td>", escape(&cell));
         }
         html.push_str("</tr>\n");
     }
     html.push_str("</tbody>\n</table>\n");
-    if !table.differences.is_empty() {
+    let lines = table.difference_lines();
+    if !lines.is_empty() {
         html.push_str("<table class=\"differences\">\n<thead><tr><th>difference</th><th>objects</th><th>success A − B [95 % CI]</th></tr></thead>\n<tbody>\n");
-        for d in &table.differences {
-            let _ = writeln!(html, "<tr><td>{} − {}</td><td>{}</td><td>{}</td></tr>", escape(&d.a), escape(&d.b), d.difference.objects, d.cell());
+        for (pair, objects, cell) in lines {
+            let _ = writeln!(html, "<tr><td>{}</td><td>{objects}</td><td>{}</td></tr>", escape(&pair), escape(&cell));
         }
         html.push_str("</tbody>\n</table>\n");
     }

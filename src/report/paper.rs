@@ -71,6 +71,9 @@ pub struct ModelRow {
     pub success: Rate,
     /// Against the dataset's labels, where the grasps have them.
     pub labels: Option<LabelAgreement>,
+    /// The gripper those labels were made for, when the row's gripper was forced over it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub labels_for: Option<String>,
     pub robust_absolute: Option<f64>,
     pub robust_relative: Option<f64>,
     pub force_closure_absolute: Option<f64>,
@@ -85,6 +88,41 @@ pub struct ModelRow {
     /// (successes, grasps) per object, for differences between models.
     #[serde(skip)]
     pub per_object: BTreeMap<String, (u64, u64)>,
+    /// What another row must share for a difference with this one to be computed.
+    #[serde(skip)]
+    pub basis: Basis,
+}
+
+/// What two runs must agree on for the difference between their success rates to measure the
+/// models, not the settings: protocol (name, version, hash), gripper (name, and a spec's content),
+/// decomposition settings, mjgrasp and MuJoCo versions.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Basis {
+    settings: [(&'static str, String); 5],
+}
+
+impl Basis {
+    pub fn of(s: &RunSummary) -> Basis {
+        let spec_hash = s.input_files.iter().find(|f| f.role == crate::inputs::fingerprint::InputRole::GripperSpec).map(|f| &f.sha256[..12]);
+        let gripper = match spec_hash {
+            Some(hash) => format!("{} #{hash}", short_gripper(&s.gripper.name)),
+            None => short_gripper(&s.gripper.name).to_string(),
+        };
+        Basis {
+            settings: [
+                ("protocol", s.protocol_label()),
+                ("gripper", gripper),
+                ("decomposition", serde_json::to_string(&s.decomposition).unwrap_or_default()),
+                ("mjgrasp", s.mjgrasp_version.clone()),
+                ("MuJoCo", s.mujoco_version.clone()),
+            ],
+        }
+    }
+
+    /// The settings `other` differs in, each with both values: `protocol (lift v3, acronym v7)`.
+    pub fn differences(&self, other: &Basis) -> Vec<String> {
+        self.settings.iter().zip(&other.settings).filter(|(a, b)| a.1 != b.1).map(|(a, b)| format!("{} ({}, {})", a.0, a.1, b.1)).collect()
+    }
 }
 
 impl ModelRow {
@@ -117,6 +155,7 @@ impl ModelRow {
             grasps: t.grasps,
             success,
             labels: LabelAgreement::of(&confusion),
+            labels_for: s.gripper.labels_for.clone(),
             robust_absolute: t.robustness.as_ref().map(|r| r.absolute),
             robust_relative: t.robustness.as_ref().map(|r| r.relative),
             force_closure_absolute: t.force_closure.as_ref().map(|f| f.absolute),
@@ -126,11 +165,12 @@ impl ModelRow {
             emd_dataset_mean: mean(emd.iter().map(|e| e.dataset_baseline.mean).collect()),
             success_by_class: by_class.into_iter().filter_map(|(c, (ok, n))| Some((c, Rate::of(ok, n)?))).collect(),
             per_object: s.objects.iter().map(|o| (o.object.clone(), (o.tally.successes, o.tally.grasps))).collect(),
+            basis: Basis::of(s),
         })
     }
 
-    /// The printed cells, in [`HEADERS`]' order.
-    pub(crate) fn cells(&self, percent: &str, plus_minus: &str) -> [String; 10] {
+    /// The printed cells, in [`Table::headers`]' order (the gripper's only with `gripper`).
+    pub(crate) fn cells(&self, percent: &str, plus_minus: &str, gripper: bool) -> Vec<String> {
         let pct = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{:.1}{percent}", 100.0 * v));
         let emd = match (self.emd_mean, self.emd_std) {
             (Some(m), Some(s)) => format!("{m:.3} {plus_minus} {s:.3}"),
@@ -143,11 +183,12 @@ impl ModelRow {
         let agreement = self.labels.map_or("–".into(), |l| {
             let balanced = l.balanced_accuracy.map_or("–".into(), |b| format!("{b:.3}"));
             let kappa = l.cohen_kappa.map_or("–".into(), |k| format!("{k:.3}"));
-            format!("{balanced} / {kappa} (n={})", l.n)
+            let scored_against = self.labels_for.as_ref().map_or(String::new(), |g| format!(", {g}'s labels"));
+            format!("{balanced} / {kappa} (n={}{scored_against})", l.n)
         });
         // A row of another engine than MuJoCo says so beside its protocol.
         let protocol = if self.engine.starts_with("mujoco ") { self.protocol.clone() } else { format!("{} on {}", self.protocol, self.engine) };
-        [
+        let mut cells = vec![
             self.model.clone(),
             protocol,
             objects,
@@ -158,8 +199,17 @@ impl ModelRow {
             pct(self.robust_relative),
             format!("{} / {}", pct(self.force_closure_absolute), pct(self.force_closure_relative)),
             emd,
-        ]
+        ];
+        if gripper {
+            cells.insert(GRIPPER_COLUMN, short_gripper(&self.gripper).to_string());
+        }
+        cells
     }
+}
+
+/// A gripper's name and version without its description: `franka v2`.
+fn short_gripper(name: &str) -> &str {
+    name.split(" (").next().unwrap_or(name)
 }
 
 /// `72.5 % [68.1, 76.5]`.
@@ -167,8 +217,11 @@ pub(crate) fn interval(r: &Rate, percent: &str) -> String {
     format!("{:.1}{percent} [{:.1}, {:.1}]", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high)
 }
 
-pub(crate) const HEADERS: [&str; 10] =
+const HEADERS: [&str; 10] =
     ["model", "protocol", "objects", "grasps", "success [95 % CI]", "bal. acc. / κ vs labels", "robust abs", "robust rel", "FC abs / rel", "EMD"];
+
+/// Where the gripper column goes when the rows differ in it: after the protocol.
+const GRIPPER_COLUMN: usize = 2;
 
 /// Resamples of the bootstrap over objects for differences between models, and its seed.
 pub const DIFFERENCE_RESAMPLES: usize = 1000;
@@ -201,15 +254,42 @@ pub struct Table {
     pub differences: Vec<ModelDifference>,
     /// The pairs with fewer, said.
     pub unpaired: Vec<String>,
+    /// Pairs of runs whose settings differ: no difference computed, and why (unless asked for).
+    pub not_computed: Vec<NotComputed>,
     /// Model runs that evaluated nothing, left out (never a 0 % row).
     pub left_out: Vec<String>,
 }
 
+/// A pair of rows whose difference is not computed, and the settings they differ in.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NotComputed {
+    pub a: String,
+    pub b: String,
+    pub differ_in: Vec<String>,
+}
+
+impl NotComputed {
+    pub(crate) fn cell(&self) -> String {
+        format!("not computed: the runs differ in {}", self.differ_in.join(", "))
+    }
+}
+
 impl Table {
-    pub fn new(models: Vec<ModelRow>, left_out: Vec<String>) -> Table {
-        let (mut differences, mut unpaired) = (Vec::new(), Vec::new());
+    /// The table of `models`; a difference between two runs whose settings differ ([`Basis`]) is
+    /// computed only with `allow_different`, which the caption then says.
+    pub fn new(models: Vec<ModelRow>, left_out: Vec<String>, allow_different: bool) -> Table {
+        let (mut differences, mut unpaired, mut not_computed) = (Vec::new(), Vec::new(), Vec::new());
+        let mut compared_anyway: Vec<String> = Vec::new();
         for (i, a) in models.iter().enumerate() {
             for b in &models[i + 1..] {
+                let differ_in = a.basis.differences(&b.basis);
+                if !differ_in.is_empty() {
+                    if !allow_different {
+                        not_computed.push(NotComputed { a: a.model.clone(), b: b.model.clone(), differ_in });
+                        continue;
+                    }
+                    compared_anyway.extend(differ_in.iter().map(|d| d.split(" (").next().unwrap_or(d).to_string()));
+                }
                 let paired: Vec<PairedObject> =
                     a.per_object.iter().filter_map(|(object, &counts)| Some(PairedObject { a: counts, b: *b.per_object.get(object)? })).collect();
                 match bootstrap_difference(&paired, DIFFERENCE_RESAMPLES, DIFFERENCE_SEED) {
@@ -218,7 +298,37 @@ impl Table {
                 }
             }
         }
-        Table { caption: caption(&models), models, differences, unpaired, left_out }
+        compared_anyway.sort();
+        compared_anyway.dedup();
+        let mut caption = caption(&models);
+        if !compared_anyway.is_empty() {
+            caption.push_str(&format!(" · differences computed between runs of different {} (--allow-different)", compared_anyway.join(", ")));
+        }
+        Table { caption, models, differences, unpaired, not_computed, left_out }
+    }
+
+    /// Whether the rows differ in gripper (the tables then have a gripper column).
+    pub(crate) fn grippers_differ(&self) -> bool {
+        self.models.windows(2).any(|w| w[0].gripper != w[1].gripper)
+    }
+
+    /// The column headers of the rows' [`ModelRow::cells`].
+    pub(crate) fn headers(&self) -> Vec<&'static str> {
+        let mut headers = HEADERS.to_vec();
+        if self.grippers_differ() {
+            headers.insert(GRIPPER_COLUMN, "gripper");
+        }
+        headers
+    }
+
+    pub(crate) fn row_cells(&self, row: &ModelRow, percent: &str, plus_minus: &str) -> Vec<String> {
+        row.cells(percent, plus_minus, self.grippers_differ())
+    }
+
+    /// Every pair's line of the difference table: (pair, objects, cell).
+    pub(crate) fn difference_lines(&self) -> Vec<(String, String, String)> {
+        let computed = self.differences.iter().map(|d| (format!("{} − {}", d.a, d.b), d.difference.objects.to_string(), d.cell()));
+        computed.chain(self.not_computed.iter().map(|n| (format!("{} − {}", n.a, n.b), "–".to_string(), n.cell()))).collect()
     }
 
     /// The notes under a table: failed objects and runs left out.
@@ -271,14 +381,16 @@ impl TableExport for Markdown {
     }
 
     fn render(&self, table: &Table) -> Result<String> {
-        let mut out = format!("{}\n\n| {} |\n|{}\n", table.caption, HEADERS.join(" | "), "---|".repeat(HEADERS.len()));
+        let headers = table.headers();
+        let mut out = format!("{}\n\n| {} |\n|{}\n", table.caption, headers.join(" | "), "---|".repeat(headers.len()));
         for row in &table.models {
-            let _ = writeln!(out, "| {} |", row.cells(" %", "±").join(" | "));
+            let _ = writeln!(out, "| {} |", table.row_cells(row, " %", "±").join(" | "));
         }
-        if !table.differences.is_empty() {
+        let lines = table.difference_lines();
+        if !lines.is_empty() {
             out.push_str("\n| difference | objects | success A − B [95 % CI] |\n|---|---|---|\n");
-            for d in &table.differences {
-                let _ = writeln!(out, "| {} − {} | {} | {} |", d.a, d.b, d.difference.objects, d.cell());
+            for (pair, objects, cell) in lines {
+                let _ = writeln!(out, "| {pair} | {objects} | {cell} |");
             }
         }
         for note in table.notes() {
@@ -296,13 +408,25 @@ impl TableExport for Latex {
     /// A booktabs table with its caption (`\usepackage{booktabs}`).
     fn render(&self, table: &Table) -> Result<String> {
         let escape = |s: &str| s.replace('\\', "\\textbackslash{}").replace('_', "\\_").replace('%', "\\%").replace('&', "\\&").replace('#', "\\#");
-        let mut out = format!("\\begin{{table}}\n\\caption{{{}}}\n\\begin{{tabular}}{{llrrrrrrrr}}\n\\toprule\n", escape(&table.caption));
-        let _ = writeln!(out, "{} \\\\\n\\midrule", HEADERS.map(escape).join(" & "));
+        let headers = table.headers();
+        let texts = if table.grippers_differ() { 3 } else { 2 };
+        let columns = format!("{}{}", "l".repeat(texts), "r".repeat(headers.len() - texts));
+        let mut out = format!("\\begin{{table}}\n\\caption{{{}}}\n\\begin{{tabular}}{{{columns}}}\n\\toprule\n", escape(&table.caption));
+        let _ = writeln!(out, "{} \\\\\n\\midrule", headers.iter().map(|h| escape(h)).collect::<Vec<_>>().join(" & "));
         for row in &table.models {
-            let cells = row.cells("\\%", "$\\pm$");
-            let _ = writeln!(out, "{} & {} & {} \\\\", escape(&cells[0]), escape(&cells[1]), cells[2..].join(" & ").replace("κ", "$\\kappa$"));
+            let cells = table.row_cells(row, "\\%", "$\\pm$");
+            let names: Vec<String> = cells[..texts].iter().map(|c| escape(c)).collect();
+            let _ = writeln!(out, "{} & {} \\\\", names.join(" & "), cells[texts..].join(" & ").replace("κ", "$\\kappa$"));
         }
         out.push_str("\\bottomrule\n\\end{tabular}\n");
+        let lines = table.difference_lines();
+        if !lines.is_empty() {
+            out.push_str("\\\\[1ex]\n\\begin{tabular}{lrl}\n\\toprule\ndifference & objects & success A $-$ B [95 \\% CI] \\\\\n\\midrule\n");
+            for (pair, objects, cell) in lines {
+                let _ = writeln!(out, "{} & {objects} & {} \\\\", escape(&pair), escape(&cell));
+            }
+            out.push_str("\\bottomrule\n\\end{tabular}\n");
+        }
         for note in table.notes() {
             let _ = writeln!(out, "\\\\ \\footnotesize {}", escape(&note));
         }

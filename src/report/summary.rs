@@ -80,6 +80,9 @@ pub struct ObjectSummary {
     /// For a generated grasp set of an object with labelled dataset grasps.
     #[serde(default)]
     pub emd: Option<EmdReport>,
+    /// How far the grasps put the hand's closing point from the object (absent before 0.12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<crate::geometry::placement::Placement>,
 }
 
 /// EMD of a generated set to the dataset's good grasps (`object_in_gripper` = 1), and the
@@ -142,6 +145,9 @@ pub struct RunSummary {
     pub sources: BTreeMap<String, PathBuf>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dataset: Option<PathBuf>,
+    /// Every input file that changes a record, with the SHA-256 of its bytes (absent before 0.12).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub input_files: Vec<crate::inputs::fingerprint::InputFile>,
     pub objects: Vec<ObjectSummary>,
     /// Pooled over all objects.
     pub total: Tally,
@@ -277,9 +283,18 @@ impl RunSummary {
         crate::atomic::write_atomic(path, &serde_json::to_vec_pretty(self)?)
     }
 
-    /// Whether every object given was evaluated, some, or none.
+    /// Whether every object given was evaluated, some, or none. A shard given no object (more
+    /// shards than objects, as job arrays make) had nothing to do, and did it.
     pub fn outcome(&self) -> Outcome {
+        if self.is_empty_shard() {
+            return Outcome::Complete;
+        }
         Outcome::of(self.objects.len() + self.errors.len(), self.errors.len())
+    }
+
+    /// A shard of a run with fewer objects than shards, that was given none.
+    pub fn is_empty_shard(&self) -> bool {
+        self.shard.is_some() && self.inputs.is_empty()
     }
 
     /// `lift v3`, or `custom:lift v3 #…` for a protocol that is not a preset as defined.
@@ -295,6 +310,15 @@ impl RunSummary {
             _ => format!("MuJoCo {}", self.mujoco_version),
         };
         let _ = writeln!(out, "protocol {} · seed {} · mjgrasp {} · {engine}", self.protocol_label(), self.seed, self.mjgrasp_version);
+        if let (Some(shard), true) = (self.shard, self.is_empty_shard()) {
+            let _ = writeln!(
+                out,
+                "shard {}/{} holds no object: the run has fewer objects than shards, so there is nothing to evaluate here \
+                 (merge takes this folder as it is)",
+                shard.index, shard.count
+            );
+            return out;
+        }
         let _ = writeln!(out, "{:<58} {:>6} {:>8} {:>9} {:>6} {:>10}", "object", "grasps", "success", "bal.acc.", "parts", "excess p95");
         let line = |name: &str, t: &Tally, geometry: Option<&GeometryStats>| {
             let bal = t.agreement.and_then(|a| a.balanced_accuracy).map_or("-".to_string(), |b| format!("{b:.3}"));
@@ -306,6 +330,13 @@ impl RunSummary {
             out.push_str(&line(&o.object, &o.tally, Some(&o.geometry)));
         }
         out.push_str(&line("all objects (pooled)", &self.total, None));
+        if let (Some(made_for), Some(_)) = (&self.gripper.labels_for, &self.total.agreement) {
+            let _ = writeln!(
+                out,
+                "bal.acc. scores {} against labels made for {made_for}'s grasps (--force-gripper): it is not this gripper's fidelity",
+                self.gripper.name
+            );
+        }
         if self.total.robustness.is_some() || self.total.force_closure.is_some() {
             out.push_str(&self.thesis_table());
         }

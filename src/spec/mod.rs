@@ -129,6 +129,10 @@ impl RunSpec {
             grasp_sets: None,
             protocol: protocol.clone(),
             protocol_id,
+            protocol_file: match &self.protocol {
+                ProtocolSource::File(path) => Some(path.clone()),
+                _ => None,
+            },
             gripper: ChosenGripper::default(),
             engine: self.engine,
             threads,
@@ -203,6 +207,14 @@ impl ProtocolSource {
             }
             ProtocolSource::Value(value) => strict::from_value(value.clone(), Setting::Protocol)?,
         };
+        protocol.check().map_err(|why| {
+            let error = anyhow::anyhow!(why);
+            let error = match self {
+                ProtocolSource::File(path) => error.context(format!("{}: protocol {}", path.display(), protocol.name)),
+                _ => error.context(format!("protocol {}", protocol.name)),
+            };
+            SpecError::Invalid { setting: Setting::Protocol, error }
+        })?;
         let id = protocol.id();
         Ok((protocol, id))
     }
@@ -264,37 +276,52 @@ pub fn grasp_format(file: &Path, given: Option<GraspFormat>) -> Result<GraspForm
 }
 
 /// The gripper to judge a grasp set with, and why: the requested one (refused when the grasps
-/// were made for another, unless `force`); else the one the grasps name (a GraspGen YAML's
-/// `gripper:`, a convention's); else the Franka hand where the format fixes it — ACRONYM's own
-/// grasps and its `[N,4,4]` frame, GraspLDM's (trained on ACRONYM); otherwise it is not guessed.
+/// were made for another, unless `force`, and then their labels are marked as another gripper's);
+/// else the one the grasps name (a GraspGen YAML's `gripper:`, a convention's); else the Franka
+/// hand where the format fixes it — ACRONYM's own grasps and its `[N,4,4]` frame, GraspLDM's
+/// (trained on ACRONYM); otherwise it is not guessed.
 pub fn choose_gripper(requested: Option<&str>, sets: Option<&GraspSets>, force: bool) -> Result<ChosenGripper, SpecError> {
-    let made_for = match sets {
+    let named = match sets {
         Some(sets) => made_for(sets)?,
         None => None,
     };
+    let fixed = named.clone().map(|(name, source)| (name, source.clone(), format!("named by {source}"))).or_else(|| franka_by_format(sets));
     if let Some(text) = requested {
         let gripper = Gripper::from_arg(text).map_err(SpecError::invalid(Setting::Gripper))?;
-        if let Some((name, source)) = &made_for
-            && !gripper.answers_to(name)
-            && !force
-        {
-            return Err(SpecError::GripperMismatch { source: source.clone(), made_for: name.clone(), chosen: gripper.name().into() });
-        }
-        return Ok(ChosenGripper { gripper, chosen_by: "requested".into() });
+        return match fixed {
+            Some((name, source, _)) if !gripper.answers_to(&name) => {
+                if !force {
+                    return Err(SpecError::GripperMismatch { source, made_for: name, chosen: gripper.name().into() });
+                }
+                Ok(ChosenGripper { chosen_by: format!("requested over {name}, whose grasps these are (forced)"), labels_for: Some(name), gripper })
+            }
+            _ => Ok(ChosenGripper { gripper, chosen_by: "requested".into(), labels_for: None }),
+        };
     }
-    if let Some((name, source)) = made_for {
-        let named = Named::find(&name).ok_or_else(|| SpecError::GripperNotBundled { source: source.clone(), name: name.clone() })?;
-        return Ok(ChosenGripper { gripper: Gripper::Named(named), chosen_by: format!("named by {source}") });
-    }
-    match sets {
-        None => Ok(ChosenGripper { gripper: Gripper::default(), chosen_by: "the dataset's own grasps (ACRONYM's Franka hand)".into() }),
-        Some(sets) if sets.convention.is_none() && matches!(sets.format, GraspFormat::Acronym | GraspFormat::Graspldm) => {
-            Ok(ChosenGripper { gripper: Gripper::default(), chosen_by: format!("the {} format (ACRONYM's Franka hand frame)", sets.format.name()) })
+    match (named, fixed) {
+        (Some((name, source)), _) => {
+            let gripper = Named::find(&name).ok_or_else(|| SpecError::GripperNotBundled { source: source.clone(), name: name.clone() })?;
+            Ok(ChosenGripper { gripper: Gripper::Named(gripper), chosen_by: format!("named by {source}"), labels_for: None })
         }
-        Some(sets) => {
+        (None, Some((_, _, chosen_by))) => Ok(ChosenGripper { gripper: Gripper::default(), chosen_by, labels_for: None }),
+        (None, None) => {
+            let sets = sets.expect("grasps without a set are ACRONYM's own");
             let file = sets.files.values().next().cloned().unwrap_or_default();
             Err(SpecError::GripperUnknown { file, format: sets.format.name() })
         }
+    }
+}
+
+/// The Franka hand, where the grasps' format fixes it: (gripper, who says so, why it was chosen).
+fn franka_by_format(sets: Option<&GraspSets>) -> Option<(String, String, String)> {
+    let franka = || Gripper::default().name().to_string();
+    match sets {
+        None => Some((franka(), "ACRONYM's grasp data".into(), "the dataset's own grasps (ACRONYM's Franka hand)".into())),
+        Some(sets) if sets.convention.is_none() && matches!(sets.format, GraspFormat::Acronym | GraspFormat::Graspldm) => {
+            let file = sets.files.values().next().map(|f| f.display().to_string()).unwrap_or_default();
+            Some((franka(), format!("{file} ({} format)", sets.format.name()), format!("the {} format (ACRONYM's Franka hand frame)", sets.format.name())))
+        }
+        Some(_) => None,
     }
 }
 
@@ -343,6 +370,17 @@ mod tests {
         assert!(PRESETS.iter().all(|p| PRESET_RULE.contains(p)));
         let e = ProtocolSource::Preset("lift2".into()).resolve().unwrap_err().to_string();
         assert_eq!(e, format!("protocol lift2: {PRESET_RULE}"));
+    }
+
+    #[test]
+    fn a_force_the_finger_drive_cannot_apply_is_refused_and_every_preset_passes() {
+        for name in PRESETS {
+            assert_eq!(Protocol::preset(name).unwrap().check(), Ok(()), "{name}");
+        }
+        let mut lift = serde_json::to_value(Protocol::preset("lift").unwrap()).unwrap();
+        lift["stages"].as_array_mut().unwrap().push(serde_json::json!({"kind": "squeeze", "steps": 10, "force": 40.0}));
+        let e = ProtocolSource::Value(lift).resolve().unwrap_err().to_string();
+        assert!(e.contains("stage `squeeze` sets 40 N but finger drive `force_limited_position` caps the fingers' force at the grip force"), "{e}");
     }
 
     #[test]

@@ -174,7 +174,7 @@ pub fn compare_sides(a: &ReadSide, b: &ReadSide, options: CompareOptions) -> Res
     if let Some(refusal) = refusal {
         if !options.allow_different {
             bail!(
-                "{} and {}: {refusal}, so a disagreement would say nothing about the engines; pass --allow-different to compare them anyway",
+                "{} and {}: {refusal}, so a disagreement would not be the engines' alone; pass --allow-different to compare them anyway",
                 a.path.display(),
                 b.path.display()
             );
@@ -267,11 +267,27 @@ fn differences(a: &Side, b: &Side, objects: &[&str]) -> (Vec<Difference>, Vec<St
     differ("seed", seeds(a), seeds(b));
     let gripper = |s: &Side| s.gripper.clone().unwrap_or_else(|| "not stated".into());
     differ("gripper", gripper(a), gripper(b));
+    let stated_one = |value: &Option<String>| value.clone().unwrap_or_else(|| "not stated".into());
+    differ("decomposition", stated_one(&a.decomposition), stated_one(&b.decomposition));
+    differ("mjgrasp", stated_one(&a.mjgrasp_version), stated_one(&b.mjgrasp_version));
     let mut refusals = Vec::new();
-    if let (Some(x), Some(y)) = (&a.gripper, &b.gripper)
-        && x != y
-    {
-        refusals.push(format!("they ran different grippers ({x}, {y})"));
+    let mut refuse_if_stated_and_different = |what: &str, x: Option<&String>, y: Option<&String>| {
+        if let (Some(x), Some(y)) = (x, y)
+            && x != y
+        {
+            refusals.push(format!("they ran different {what} ({x}, {y})"));
+        }
+    };
+    refuse_if_stated_and_different("grippers", a.gripper.as_ref(), b.gripper.as_ref());
+    let one = |list: &[String]| (list.len() == 1).then(|| list[0].clone());
+    refuse_if_stated_and_different("protocols", one(&a.protocols).filter(|p| p != "unnamed").as_ref(), one(&b.protocols).filter(|p| p != "unnamed").as_ref());
+    refuse_if_stated_and_different("decomposition settings", a.decomposition.as_ref(), b.decomposition.as_ref());
+    refuse_if_stated_and_different("mjgrasp versions", a.mjgrasp_version.as_ref(), b.mjgrasp_version.as_ref());
+    // Two engines are what a comparison is for; two MuJoCo versions are not.
+    let mujoco = |s: &Side| one(&s.engines).filter(|e| e.starts_with("mujoco "));
+    refuse_if_stated_and_different("MuJoCo versions", mujoco(a).as_ref(), mujoco(b).as_ref());
+    if a.protocols.len() > 1 || b.protocols.len() > 1 {
+        refusals.push(format!("a side mixes protocols ({}; {})", a.protocols.join(", "), b.protocols.join(", ")));
     }
     let hashed: Vec<&str> = objects.iter().copied().filter(|o| a.parts.contains_key(*o) && b.parts.contains_key(*o)).collect();
     let changed: Vec<&str> = hashed.iter().copied().filter(|o| a.parts[*o] != b.parts[*o]).collect();

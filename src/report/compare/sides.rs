@@ -87,6 +87,11 @@ pub struct Side {
     /// Each object's parts hash, from a run's summary.
     #[serde(default)]
     pub parts: BTreeMap<String, String>,
+    /// The decomposition settings (JSON) and the mjgrasp version, from a run's summary.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decomposition: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mjgrasp_version: Option<String>,
 }
 
 impl Side {
@@ -150,6 +155,8 @@ pub fn read_side(path: &Path) -> Result<ReadSide> {
         let summary = RunSummary::read(&file)?;
         side.source = Some(Source::Run);
         side.gripper = Some(summary.gripper.name.clone());
+        side.decomposition = Some(serde_json::to_string(&summary.decomposition)?);
+        side.mjgrasp_version = Some(summary.mjgrasp_version.clone());
         side.parts = summary.objects.iter().filter_map(|o| Some((o.object.clone(), o.geometry.parts_hash.clone()?))).collect();
         run = folder.map(|f| (f.to_path_buf(), summary));
     }

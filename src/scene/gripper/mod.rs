@@ -113,6 +113,10 @@ pub struct GripperInfo {
     /// run as given, and this shows it beside `protocol.grip_force` (absent before 0.7.1).
     #[serde(default)]
     pub force_range: Option<[f64; 2]>,
+    /// The gripper the grasps, and so their dataset labels, were made for, when another judges
+    /// them (`--force-gripper`): label agreement then scores one gripper against another's labels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub labels_for: Option<String>,
 }
 
 /// The gripper of a run and why it was chosen (recorded in the summary).
@@ -121,11 +125,13 @@ pub struct ChosenGripper {
     pub gripper: Gripper,
     /// `requested`, `named by <file or convention>`, or the format that fixes it.
     pub chosen_by: String,
+    /// The gripper the grasps were made for, when this one was forced over it.
+    pub labels_for: Option<String>,
 }
 
 impl ChosenGripper {
     pub fn info(&self) -> GripperInfo {
-        GripperInfo { chosen_by: Some(self.chosen_by.clone()), ..self.gripper.info() }
+        GripperInfo { chosen_by: Some(self.chosen_by.clone()), labels_for: self.labels_for.clone(), ..self.gripper.info() }
     }
 }
 
@@ -244,7 +250,16 @@ impl Gripper {
             Gripper::Named(n) => (n.model().description.into(), None, None),
             Gripper::Urdf(g) => (g.name.clone(), Some(g.spec.clone()), Some(g.grip_force)),
         };
-        GripperInfo { name, spec, grip_force, chosen_by: None, force_range: self.force_range() }
+        GripperInfo { name, spec, grip_force, chosen_by: None, force_range: self.force_range(), labels_for: None }
+    }
+
+    /// The files a URDF gripper was read from (spec, URDF); none for a bundled model.
+    pub fn files(&self) -> Vec<(crate::inputs::fingerprint::InputRole, PathBuf)> {
+        use crate::inputs::fingerprint::InputRole;
+        match self {
+            Gripper::Named(_) => Vec::new(),
+            Gripper::Urdf(g) => vec![(InputRole::GripperSpec, g.spec.clone()), (InputRole::GripperUrdf, g.urdf.clone())],
+        }
     }
 
     /// Axis-aligned boxes covering a bundled hand's collision geoms with the fingers open, as

@@ -26,6 +26,8 @@ use crate::scene::names;
 pub struct UrdfGripper {
     pub name: String,
     pub spec: PathBuf,
+    /// The URDF the spec names.
+    pub urdf: PathBuf,
     pub grip_force: f64,
     /// Each finger's opening, m.
     pub stroke: f64,
@@ -86,6 +88,7 @@ pub fn read_urdf_gripper(spec_path: &Path) -> Result<UrdfGripper> {
         |(body, assets)| UrdfGripper {
             name: spec.name.clone(),
             spec: spec_path.to_path_buf(),
+            urdf: urdf_path.clone(),
             grip_force: spec.grip_force,
             stroke: spec.stroke,
             tcp_depth: spec.tcp[2],
