@@ -178,8 +178,8 @@ fn the_rapier_world_rebuilt_from_an_export_gives_the_engines_verdicts_and_comman
         let record = records.iter().find(|r| r["grasp_index"] == grasp.grasp_index).unwrap();
         let mut engine = world.instance();
         let outcome = run_trial(&mut engine, &scene.protocol, &grasp.hand_start.pose(), grasp.seed, 1_000_000);
-        let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
-        assert_eq!((outcome.success, stage), (record["success"] == true, record["failed_stage"].as_str()), "grasp {}", grasp.grasp_index);
+        let stage = outcome.failure.as_ref().map(|f| scene.protocol.failure_name(f.at));
+        assert_eq!((outcome.success, stage.as_deref()), (record["success"] == true, record["failed_stage"].as_str()), "grasp {}", grasp.grasp_index);
 
         // The commands, replayed open loop into a fresh world, end where the trial ended.
         let commands = read_commands(&export.join(&grasp.commands)).unwrap();

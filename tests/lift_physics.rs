@@ -8,7 +8,7 @@ use mjgrasp::engine::{EngineKind, ObjectWorld};
 use mjgrasp::geometry::decomposition::Decomposition;
 use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
-use mjgrasp::protocol::{Protocol, Stage};
+use mjgrasp::protocol::{FailedAt, Phase, Protocol, Stage, StageId};
 use mjgrasp::scene::ObjectModel;
 use mjgrasp::scene::gripper::{Gripper, Named};
 use mjgrasp::sim::trial::{TrialOutcome, run_trial};
@@ -37,8 +37,8 @@ fn box_trial_with(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripp
 
 fn box_holds(mass: f64, friction: f64, protocol: &Protocol, gripper: &Gripper, engine: EngineKind) -> bool {
     let outcome = box_trial_with(mass, friction, protocol, gripper, engine);
-    let stage = outcome.failure.as_ref().map(|f| f.stage.as_str());
-    assert!(!matches!(stage, Some("sim_error" | "start_penetration" | "nothing_grasped")), "{outcome:?}");
+    let at = outcome.failure.as_ref().map(|f| f.at);
+    assert!(!matches!(at, Some(FailedAt::SimError | FailedAt::StartPenetration | FailedAt::NothingGrasped)), "{outcome:?}");
     outcome.success
 }
 
@@ -99,7 +99,8 @@ fn a_trial_ends_once_its_object_has_left_the_shut_fingers() {
         let [short, long] = [1.0, 2.0].map(|hold| box_trial(mass, friction, &static_lift(force, hold), engine));
         for outcome in [&short, &long] {
             let failure = outcome.failure.as_ref().expect("the box falls");
-            assert_eq!((failure.stage.as_str(), failure.reason.as_str()), ("hold", "the object left the hand"), "{engine}");
+            let hold = FailedAt::Stage(StageId { phase: Phase::Trial, index: 2 });
+            assert_eq!((failure.at, failure.reason.as_str()), (hold, "the object left the hand"), "{engine}");
         }
         eprintln!("{engine}: dropped box ends after {} and {} steps", short.steps, long.steps);
         assert_eq!(short.steps, long.steps, "{engine}");

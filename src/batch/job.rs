@@ -129,7 +129,7 @@ impl Job for TrialJob<'_> {
         let outcome = run_trial(engine.as_mut(), &options.protocol, &work.grasps[i], seed, options.step_budget);
         let seconds = started.elapsed().as_secs_f64();
         let score = work.scores.as_ref().map(|s| s[i]);
-        let record = GraspRecord::from_outcome(outcome, &work.context, i, work.labels.as_ref().map(|l| l[i]), score);
+        let record = GraspRecord::from_outcome(outcome, &options.protocol, &work.context, i, work.labels.as_ref().map(|l| l[i]), score);
         let line = encode(&record).expect("a record serialises");
         let timing = GraspTiming { object: work.context.object.clone(), grasp_index: i, seconds, steps: record.steps };
         Trial { record, line, timing }

@@ -132,7 +132,7 @@ pub fn export_neutral_scene(request: &ExportRequest, protocol: &Protocol, grippe
             commands: file,
             steps: outcome.steps,
             success: outcome.success,
-            failed_stage: outcome.failure.map(|f| f.stage),
+            failed_stage: outcome.failure.map(|f| protocol.failure_name(f.at)),
         });
     }
     let finger_command = match protocol.physics.finger_drive {

@@ -6,6 +6,9 @@
 
 pub mod physics;
 pub mod rapier;
+mod stage_id;
+
+pub use stage_id::{FailedAt, Phase, Running, StageId};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -163,7 +166,8 @@ pub enum Pivot {
 }
 
 impl Stage {
-    /// The stage name used for `failed_stage` in reports.
+    /// The stage's own name: its kind's, or the one a perturbation is given. Records carry
+    /// [`Protocol::stage_names`], which tell a repeated name apart.
     pub fn name(&self) -> &str {
         match self {
             Stage::Close { .. } => "close",
@@ -252,10 +256,17 @@ impl Protocol {
         }
     }
 
-    /// Refuses a stage that cannot do what it says under this protocol's physics: under the
-    /// `force_limited_position` finger drive the fingers' force is capped at the grip force (the
-    /// servo saturates there), so a stage that sets another force would run as if it did not.
+    /// Refuses a protocol whose records could not say where a grasp failed, or a stage that
+    /// cannot do what it says under this protocol's physics.
     pub fn check(&self) -> Result<(), String> {
+        self.check_stage_names()?;
+        self.check_finger_forces()
+    }
+
+    /// Under the `force_limited_position` finger drive the fingers' force is capped at the grip
+    /// force (the servo saturates there), so a stage that sets another force would run as if it
+    /// did not.
+    fn check_finger_forces(&self) -> Result<(), String> {
         let FingerDrive::ForceLimitedPosition { .. } = self.physics.finger_drive else { return Ok(()) };
         let cap = self.grip_force;
         let sets_force = |stage: &Stage| match stage {
@@ -263,10 +274,11 @@ impl Protocol {
             Stage::RampForce { increment, .. } if *increment != 0.0 => Some(format!("raises the force by {increment} N a step")),
             _ => None,
         };
-        match self.stages.iter().chain(&self.robustness).find_map(|stage| Some((stage.name(), sets_force(stage)?))) {
-            Some((name, what)) => Err(format!(
-                "stage `{name}` {what} but finger drive `force_limited_position` caps the fingers' force at the grip force ({cap} N), \
-                 so the stage would not reach the fingers: use finger drive `motor` for a force schedule, or drop the stage"
+        match self.stage_ids().find_map(|(id, stage)| Some((id, sets_force(stage)?))) {
+            Some((id, what)) => Err(format!(
+                "stage `{}` {what} but finger drive `force_limited_position` caps the fingers' force at the grip force ({cap} N), \
+                 so the stage would not reach the fingers: use finger drive `motor` for a force schedule, or drop the stage",
+                self.stage_name(id)
             )),
             None => Ok(()),
         }

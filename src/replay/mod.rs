@@ -21,6 +21,7 @@ use crate::geometry::pose::Pose;
 use crate::inputs::dataset::object_stem;
 use crate::inputs::object::read_object;
 use crate::object::PreparedObject;
+use crate::protocol::{Protocol, Running};
 use crate::report::jsonl::for_each_record;
 use crate::report::record::GraspRecord;
 use crate::report::{RESULTS_FILE, SETTINGS_FILE};
@@ -73,8 +74,14 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
     let every = (1.0 / (request.fps * settings.protocol.physics.control_dt())).round().max(1.0) as u64;
     let seed = grasp_seed(settings.seed, &stem, request.grasp);
     let (outcome, frames) = run_trial_traced(engine.as_mut(), &settings.protocol, &pose, seed, settings.step_budget, every);
-    let replayed_stage = outcome.failure.as_ref().map(|f| f.stage.clone());
-    if outcome.success != record.success || replayed_stage != record.failed_stage {
+    let protocol = &settings.protocol;
+    let replayed_stage = outcome.failure.as_ref().map(|f| protocol.failure_name(f.at));
+    let same_end = match (&outcome.failure, &record.failed_stage) {
+        (None, None) => true,
+        (Some(failure), Some(name)) => protocol.names_failure(name, failure.at),
+        _ => false,
+    };
+    if outcome.success != record.success || !same_end {
         bail!(
             "{stem} grasp {}: the replay ended {} but the record says {}: the run's inputs or mjgrasp changed since",
             request.grasp,
@@ -94,7 +101,7 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
         "failed_stage": record.failed_stage,
         "reason": record.reason,
         "fps": request.fps,
-        "stages": stage_spans(&frames),
+        "stages": stage_spans(protocol, &frames),
         "contacts": frames.iter().map(|f| f.contacts).collect::<Vec<_>>(),
     }});
     glb::write_glb(request.out, &parts, &times, extras)?;
@@ -118,15 +125,15 @@ fn find_record(path: &Path, object: &str, grasp: usize) -> Result<GraspRecord> {
 }
 
 /// Each stage with the times it began and ended.
-fn stage_spans(frames: &[Frame]) -> Vec<serde_json::Value> {
-    let mut spans: Vec<(String, f64, f64)> = Vec::new();
+fn stage_spans(protocol: &Protocol, frames: &[Frame]) -> Vec<serde_json::Value> {
+    let mut spans: Vec<(Running, f64, f64)> = Vec::new();
     for f in frames {
         match spans.last_mut() {
-            Some((stage, _, end)) if *stage == f.stage => *end = f.time,
-            _ => spans.push((f.stage.clone(), f.time, f.time)),
+            Some((running, _, end)) if *running == f.running => *end = f.time,
+            _ => spans.push((f.running, f.time, f.time)),
         }
     }
-    spans.into_iter().map(|(stage, start, end)| json!({ "stage": stage, "start": start, "end": end })).collect()
+    spans.into_iter().map(|(running, start, end)| json!({ "stage": protocol.running_name(running), "start": start, "end": end })).collect()
 }
 
 /// A box of the open hand: centre and half size in the hand frame.

@@ -4,7 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::EngineInfo;
 use crate::metrics::quality::GraspQuality;
-use crate::sim::trial::{Measurements, TrialOutcome};
+use crate::protocol::Protocol;
+use crate::sim::trial::{Failure, Measurements, TrialOutcome};
 
 pub const GRASP_SCHEMA: &str = "mjgrasp.grasp/2";
 
@@ -64,9 +65,18 @@ impl GraspRecord {
         (self.object.clone(), self.grasp_index)
     }
 
-    pub fn from_outcome(outcome: TrialOutcome, context: &RecordContext, grasp_index: usize, label: Option<bool>, score: Option<f64>) -> Self {
-        let (failed_stage, reason) = outcome.failure.map(|f| (f.stage, f.reason)).unzip();
-        let (robust_failed_stage, robust_reason) = outcome.robust_failure.map(|f| (f.stage, f.reason)).unzip();
+    /// The record of `outcome`, a trial of `protocol`, which names where it failed.
+    pub fn from_outcome(
+        outcome: TrialOutcome,
+        protocol: &Protocol,
+        context: &RecordContext,
+        grasp_index: usize,
+        label: Option<bool>,
+        score: Option<f64>,
+    ) -> Self {
+        let named = |f: Failure| (protocol.failure_name(f.at), f.reason);
+        let (failed_stage, reason) = outcome.failure.map(named).unzip();
+        let (robust_failed_stage, robust_reason) = outcome.robust_failure.map(named).unzip();
         GraspRecord {
             schema: GRASP_SCHEMA.into(),
             object: context.object.clone(),

@@ -14,14 +14,12 @@ use crate::engine::{Command, Engine, Layout};
 use crate::geometry::pose::Pose;
 use crate::metrics::quality::{GraspQuality, assess};
 use crate::protocol::physics::FingerDrive;
-use crate::protocol::{Protocol, Stage, SuccessRule};
+use crate::protocol::{FailedAt, Phase, Protocol, Running, Stage, StageId, SuccessRule};
 
-/// Where and why a grasp failed.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Where and why a grasp failed; [`Protocol::failure_name`] names `at` for records.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
-    /// `start_penetration`, `nothing_grasped`, a stage name (`close`, `lift`, `shake_rotate`, …),
-    /// `slipped` (moved too far in the hand), `too_far` (se3dif distance) or `sim_error`.
-    pub stage: String,
+    pub at: FailedAt,
     pub reason: String,
 }
 
@@ -48,7 +46,7 @@ pub struct Measurements {
     pub hand_object_distance: Option<f64>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrialOutcome {
     pub success: bool,
     pub failure: Option<Failure>,
@@ -64,7 +62,6 @@ pub struct TrialOutcome {
     /// Grasp analytics where success was judged, when the protocol asks and the trial got there.
     pub quality: Option<GraspQuality>,
     /// Wall time the analytics took (for benchmarks; never in records).
-    #[serde(skip)]
     pub analytics_seconds: f64,
 }
 
@@ -82,8 +79,8 @@ pub fn run_trial(engine: &mut dyn Engine, protocol: &Protocol, grasp: &Pose, see
 pub struct Frame {
     /// Seconds since the trial began.
     pub time: f64,
-    /// The stage running (`start` before the first, `end` after the last).
-    pub stage: String,
+    /// What was running ([`Protocol::running_name`] names it).
+    pub running: Running,
     pub hand: Pose,
     /// The object body's frame (its mesh's frame).
     pub object: Pose,
@@ -101,7 +98,7 @@ pub fn run_trial_traced(engine: &mut dyn Engine, protocol: &Protocol, grasp: &Po
     sim.trace = Some((every.max(1), Vec::new()));
     sim.record_frame();
     let outcome = finish(&mut sim, protocol);
-    sim.stage = "end";
+    sim.running = Running::End;
     sim.record_frame();
     (outcome, sim.trace.take().map(|(_, frames)| frames).unwrap_or_default())
 }
@@ -154,9 +151,9 @@ struct Sim<'w, 'e> {
     step_budget: u64,
     /// The running stage, when it must end with the object in both fingers: a trial whose
     /// object has left for good fails there at once instead of simulating the stage out.
-    must_hold: Option<&'w str>,
-    /// The running stage's name, for the trajectory.
-    stage: &'w str,
+    must_hold: Option<StageId>,
+    /// What is running, for the trajectory.
+    running: Running,
     /// Record a frame every so many steps, into these frames (replays only).
     trace: Option<(u64, Vec<Frame>)>,
 }
@@ -170,8 +167,8 @@ struct FingerHold {
 
 type StageResult = Result<(), Failure>;
 
-fn fail(stage: &str, reason: impl Into<String>) -> Failure {
-    Failure { stage: stage.into(), reason: reason.into() }
+fn fail(at: FailedAt, reason: impl Into<String>) -> Failure {
+    Failure { at, reason: reason.into() }
 }
 
 impl<'w, 'e> Sim<'w, 'e> {
@@ -202,7 +199,7 @@ impl<'w, 'e> Sim<'w, 'e> {
             analytics_seconds: 0.0,
             step_budget: u64::MAX,
             must_hold: None,
-            stage: "start",
+            running: Running::Start,
             trace: None,
         }
     }
@@ -213,15 +210,16 @@ impl<'w, 'e> Sim<'w, 'e> {
         if let Some(tolerance) = self.protocol.start_penetration_tolerance
             && penetration > tolerance
         {
-            return Err(fail("start_penetration", format!("hand overlaps the object by {:.1} mm with the fingers open", penetration * 1e3)));
+            return Err(fail(FailedAt::StartPenetration, format!("hand overlaps the object by {:.1} mm with the fingers open", penetration * 1e3)));
         }
-        for stage in &self.protocol.stages {
+        for (index, stage) in self.protocol.stages.iter().enumerate() {
+            let id = StageId { phase: Phase::Trial, index };
             let checked = self.protocol.check_contact_each_stage && !matches!(stage, Stage::Close { .. });
-            self.must_hold = (checked && self.reference.is_some()).then(|| stage.name());
-            self.stage = stage.name();
-            self.run_stage(stage)?;
+            self.must_hold = (checked && self.reference.is_some()).then_some(id);
+            self.running = Running::Stage(id);
+            self.run_stage(id, stage)?;
             if checked {
-                self.check_held(stage.name())?;
+                self.check_held(FailedAt::Stage(id))?;
             }
         }
         self.must_hold = None;
@@ -240,22 +238,23 @@ impl<'w, 'e> Sim<'w, 'e> {
     /// with the first stage after which the rule failed named as where the object was lost.
     fn run_robustness(&mut self) -> StageResult {
         let mut first_lost: Option<Failure> = None;
-        for stage in &self.protocol.robustness {
-            self.must_hold = self.protocol.check_contact_each_stage.then(|| stage.name());
-            self.stage = stage.name();
-            self.run_stage(stage)?;
-            if let Err(lost) = self.check_rule(Some(stage.name())) {
+        for (index, stage) in self.protocol.robustness.iter().enumerate() {
+            let id = StageId { phase: Phase::Robustness, index };
+            self.must_hold = self.protocol.check_contact_each_stage.then_some(id);
+            self.running = Running::Stage(id);
+            self.run_stage(id, stage)?;
+            if let Err(lost) = self.check_rule(Some(FailedAt::Stage(id))) {
                 if self.protocol.check_contact_each_stage {
                     return Err(lost);
                 }
                 first_lost.get_or_insert(lost);
             }
         }
-        self.check_rule(Some("final")).map_err(|f| first_lost.unwrap_or(f))
+        self.check_rule(Some(FailedAt::Final)).map_err(|f| first_lost.unwrap_or(f))
     }
 
     /// After closing: classify a miss, record the gap, contacts and the reference pose.
-    fn after_close(&mut self) -> StageResult {
+    fn after_close(&mut self, id: StageId) -> StageResult {
         let gap = self.finger_gap();
         self.measurements.closed_gap = Some(gap);
         let touching = self.finger_contacts();
@@ -264,8 +263,8 @@ impl<'w, 'e> Sim<'w, 'e> {
         self.measurements.closing_rotation = Some(self.object_com_pose().rotation.angle());
         self.record_reference();
         match touching {
-            [0, 0] => Err(fail("nothing_grasped", format!("fingers closed to a {:.1} mm gap without touching the object", gap * 1e3))),
-            [0, _] | [_, 0] => Err(fail("close", "the object touches only one finger after closing")),
+            [0, 0] => Err(fail(FailedAt::NothingGrasped, format!("fingers closed to a {:.1} mm gap without touching the object", gap * 1e3))),
+            [0, _] | [_, 0] => Err(fail(FailedAt::Stage(id), "the object touches only one finger after closing")),
             _ => Ok(()),
         }
     }
@@ -274,10 +273,10 @@ impl<'w, 'e> Sim<'w, 'e> {
         self.reference = Some(self.hand_pose().inverse() * self.object_com_pose());
     }
 
-    fn check_held(&self, stage: &str) -> StageResult {
+    fn check_held(&self, at: FailedAt) -> StageResult {
         match self.finger_contacts() {
-            [0, 0] => Err(fail(stage, "the object left the hand")),
-            [0, _] | [_, 0] => Err(fail(stage, "the object touches only one finger")),
+            [0, 0] => Err(fail(at, "the object left the hand")),
+            [0, _] | [_, 0] => Err(fail(at, "the object touches only one finger")),
             _ => Ok(()),
         }
     }
@@ -297,17 +296,17 @@ impl<'w, 'e> Sim<'w, 'e> {
         Some(((now.translation.vector - reference.translation.vector).norm(), (reference.rotation.inverse() * now.rotation).angle()))
     }
 
-    /// Checks the success rule now. Failures are attributed to `stage`, or, when `None`, to
+    /// Checks the success rule now. Failures are attributed to `at`, or, when `None`, to
     /// `final` (contact lost), `slipped` or `too_far`.
-    fn check_rule(&self, stage: Option<&str>) -> StageResult {
+    fn check_rule(&self, at: Option<FailedAt>) -> StageResult {
         match self.protocol.success {
             SuccessRule::HeldInHand { max_displacement, max_rotation } => {
-                self.check_held(stage.unwrap_or("final"))?;
+                self.check_held(at.unwrap_or(FailedAt::Final))?;
                 let (moved, turned) = self.motion_in_hand().unwrap_or((f64::INFINITY, f64::INFINITY));
                 let max_rotation = max_rotation.unwrap_or(f64::INFINITY);
                 if moved >= max_displacement || turned >= max_rotation {
                     return Err(fail(
-                        stage.unwrap_or("slipped"),
+                        at.unwrap_or(FailedAt::Slipped),
                         format!(
                             "object moved {:.1} mm and turned {:.1}° in the hand (limits {:.1} mm, {:.1}°)",
                             moved * 1e3,
@@ -322,7 +321,7 @@ impl<'w, 'e> Sim<'w, 'e> {
             SuccessRule::HandObjectDistance { max_distance } => {
                 let d = self.hand_object_distance();
                 if d >= max_distance {
-                    return Err(fail(stage.unwrap_or("too_far"), format!("hand origin {d:.3} m from the object origin (limit {max_distance} m)")));
+                    return Err(fail(at.unwrap_or(FailedAt::TooFar), format!("hand origin {d:.3} m from the object origin (limit {max_distance} m)")));
                 }
                 Ok(())
             }
@@ -356,13 +355,13 @@ impl<'w, 'e> Sim<'w, 'e> {
             self.record_frame();
         }
         if self.steps > self.step_budget {
-            return Err(fail("sim_error", format!("step budget of {} steps exceeded", self.step_budget)));
+            return Err(fail(FailedAt::SimError, format!("step budget of {} steps exceeded", self.step_budget)));
         }
         if let Some(why) = self.engine.instability() {
-            return Err(fail("sim_error", format!("{why} at step {}", self.steps)));
+            return Err(fail(FailedAt::SimError, format!("{why} at step {}", self.steps)));
         }
         match self.must_hold {
-            Some(stage) if self.object_gone() => Err(fail(stage, "the object left the hand")),
+            Some(id) if self.object_gone() => Err(fail(FailedAt::Stage(id), "the object left the hand")),
             _ => Ok(()),
         }
     }

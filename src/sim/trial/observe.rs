@@ -63,7 +63,7 @@ impl Sim<'_, '_> {
     pub(super) fn record_frame(&mut self) {
         let frame = Frame {
             time: self.steps as f64 * self.protocol.physics.control_dt(),
-            stage: self.stage.to_string(),
+            running: self.running,
             hand: self.hand_pose(),
             object: self.engine.object_frame(),
             fingers: self.engine.fingers().map(|f| f.opening),

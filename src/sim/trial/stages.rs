@@ -7,10 +7,10 @@ use rand::Rng;
 
 use super::{FingerHold, Sim, StageResult};
 use crate::geometry::pose::Pose;
-use crate::protocol::{AxisFrame, Centre, Pivot, Stage};
+use crate::protocol::{AxisFrame, Centre, Pivot, Stage, StageId};
 
 impl Sim<'_, '_> {
-    pub(super) fn run_stage(&mut self, stage: &Stage) -> StageResult {
+    pub(super) fn run_stage(&mut self, id: StageId, stage: &Stage) -> StageResult {
         let dt = self.protocol.physics.control_dt();
         let steps_for = |seconds: f64| steps_in(seconds, dt);
         let base = self.base;
@@ -28,7 +28,7 @@ impl Sim<'_, '_> {
                         break;
                     }
                 }
-                self.after_close()
+                self.after_close(id)
             }
             Stage::GravityOn { g } => {
                 self.gravity = *g;

@@ -1,0 +1,218 @@
+//! Every kind of stage does what it says: each runs after a close on a 4 cm box held from above,
+//! traced step by step, and its effect on the hand, the fingers or the object is measured. A
+//! stage that returned at once, or ran without its motion, fails here (the batch tests cannot
+//! see it: a later `hold_until` makes up the steps, and robust ≤ success holds either way).
+
+use mjgrasp::engine::{EngineKind, ObjectWorld};
+use mjgrasp::geometry::decomposition::Decomposition;
+use mjgrasp::geometry::mass::MassProperties;
+use mjgrasp::geometry::pose::Pose;
+use mjgrasp::protocol::{AxisFrame, Centre, Phase, Pivot, Protocol, Running, Stage, StageId};
+use mjgrasp::scene::ObjectModel;
+use mjgrasp::scene::gripper::Gripper;
+use mjgrasp::sim::trial::{Frame, TrialOutcome, run_trial_traced};
+use nalgebra::{Matrix3, Vector3};
+
+const HALF: [f64; 3] = [0.02, 0.03, 0.03];
+const MASS: f64 = 0.1;
+
+/// A trial on the box, and the frames of the stage watched.
+struct Run {
+    outcome: TrialOutcome,
+    frames: Vec<Frame>,
+    protocol: Protocol,
+    /// The TCP's height in the hand's frame, m: the hand holds the box's centre there.
+    tcp: f64,
+}
+
+/// `full`'s physics with [close, `stage`] as its trial, run on the box; the frames of `stage`.
+fn run(stage: Stage) -> Run {
+    run_stages("full", vec![stage], 1)
+}
+
+/// `preset`'s physics with [close, `stages`…] as its trial; the frames of the stage at position
+/// `watched` (close is 0). The protocol must pass the checks a protocol file would.
+fn run_stages(preset: &str, stages: Vec<Stage>, watched: usize) -> Run {
+    let mut protocol = Protocol::preset(preset).unwrap();
+    protocol.stages = std::iter::once(Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 }).chain(stages).collect();
+    protocol.robustness.clear();
+    protocol.quality = None;
+    protocol.perturbation_scale = None;
+    protocol.check_contact_each_stage = false;
+    protocol.check().unwrap();
+    let corners: Vec<[f64; 3]> = (0..8).map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] })).collect();
+    let [x, y, z] = HALF.map(|h| 2.0 * h);
+    let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (MASS / 12.0);
+    let hulls = Decomposition { hulls: vec![corners] };
+    let mass = MassProperties { mass: MASS, com: [0.0; 3], inertia };
+    let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass, volume: x * y * z, friction: 1.0, visual_mesh_file: None };
+    let mut engine = ObjectWorld::build(&object, &protocol, &Gripper::default(), EngineKind::Mujoco).unwrap().instance();
+    let tcp = engine.layout().tcp.z;
+    let grasp = Pose::new(Vector3::new(0.0, 0.0, tcp), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
+    let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &grasp, 7, 1_000_000, 1);
+    assert!(outcome.failure.is_none(), "the box stays held: {outcome:?}");
+    let id = StageId { phase: Phase::Trial, index: watched };
+    let frames = frames.into_iter().filter(|f| f.running == Running::Stage(id)).collect();
+    Run { outcome, frames, protocol, tcp }
+}
+
+fn steps_of(seconds: f64, protocol: &Protocol) -> usize {
+    (seconds / protocol.physics.control_dt()).round() as usize
+}
+
+/// Farthest the hand got from where it was at the stage's first step, m.
+fn hand_travel(frames: &[Frame]) -> f64 {
+    let start = frames[0].hand.translation.vector;
+    frames.iter().map(|f| (f.hand.translation.vector - start).norm()).fold(0.0, f64::max)
+}
+
+/// Largest turn of the hand from its orientation at the stage's first step, rad.
+fn hand_turn(frames: &[Frame]) -> f64 {
+    let start = frames[0].hand.rotation;
+    frames.iter().map(|f| start.angle_to(&f.hand.rotation)).fold(0.0, f64::max)
+}
+
+fn finger_opening(frame: &Frame) -> f64 {
+    frame.fingers.iter().sum()
+}
+
+#[test]
+fn close_brings_both_fingers_onto_the_box() {
+    let Run { outcome, protocol, .. } = run(Stage::Hold { duration: 0.01 });
+    let gap = outcome.measurements.closed_gap.unwrap();
+    assert!((gap - 2.0 * HALF[0]).abs() < 2e-3, "closed to {gap} m on a {} m box", 2.0 * HALF[0]);
+    assert!(outcome.measurements.contacts_after_close.unwrap() >= 2);
+    assert_eq!(protocol.stage_names()[0], "close");
+}
+
+#[test]
+fn hold_lasts_its_duration_and_keeps_the_hand_still() {
+    let Run { frames, protocol, .. } = run(Stage::Hold { duration: 0.2 });
+    assert_eq!(frames.len(), steps_of(0.2, &protocol));
+    assert!(hand_travel(&frames) < 1e-3, "{}", hand_travel(&frames));
+}
+
+#[test]
+fn lift_raises_the_hand_by_its_height() {
+    let Run { frames, protocol, .. } = run(Stage::Lift { height: 0.1, duration: 0.4 });
+    assert_eq!(frames.len(), steps_of(0.4, &protocol));
+    let risen = frames.last().unwrap().hand.translation.z - frames[0].hand.translation.z;
+    assert!((risen - 0.1).abs() < 0.01, "rose {risen} m");
+}
+
+#[test]
+fn gravity_pulls_the_box_down_in_the_hand() {
+    // Below the friction the grip gives, the box only settles into the pads; the same hold
+    // without gravity leaves it where it was.
+    let sag = |stages: Vec<Stage>| {
+        let Run { frames, .. } = run_stages("full", stages, 2);
+        frames[0].object.translation.z - frames.last().unwrap().object.translation.z
+    };
+    let with_gravity = sag(vec![Stage::GravityOn { g: 9.81 }, Stage::Hold { duration: 0.2 }]);
+    let without = sag(vec![Stage::GravityOn { g: 0.0 }, Stage::Hold { duration: 0.2 }]);
+    // Measured: 6.7 µm with gravity, 1e-15 m without.
+    assert!(with_gravity > 3e-6 && without.abs() < 1e-9, "sagged {with_gravity} m with gravity, {without} m without");
+}
+
+#[test]
+fn translating_shakes_move_the_hand_by_their_amplitude() {
+    let shake = Stage::ShakeTranslate { name: "shake".into(), axis: [0.0, 0.0, 1.0], frame: AxisFrame::Hand, amplitude: 0.01, frequency: 2.0, cycles: 1.0 };
+    let Run { frames, protocol, .. } = run(shake);
+    assert_eq!(frames.len(), steps_of(0.5, &protocol));
+    let travel = hand_travel(&frames);
+    assert!(travel > 0.007 && travel < 0.022, "moved {travel} m for a 10 mm shake");
+}
+
+#[test]
+fn rotating_shakes_turn_the_hand_by_their_amplitude() {
+    let shake = Stage::ShakeRotate { name: "shake".into(), axis: [1.0, 0.0, 0.0], amplitude: 0.2, frequency: 2.0, cycles: 1.0 };
+    let Run { frames, protocol, .. } = run(shake);
+    assert_eq!(frames.len(), steps_of(0.5, &protocol));
+    let turn = hand_turn(&frames);
+    assert!(turn > 0.15 && turn < 0.25, "turned {turn} rad for a 0.2 rad shake");
+}
+
+#[test]
+fn oscillations_move_the_hand_by_their_amplitude() {
+    let oscillate = Stage::Oscillate {
+        name: "oscillate".into(),
+        axis: [1.0, 0.0, 0.0],
+        amplitude_per_k: 0.01,
+        time_constant_per_k: 0.05,
+        oscillations: 2,
+        centre: Centre::Fixed,
+    };
+    let Run { frames, protocol, .. } = run(oscillate);
+    let period_steps = (std::f64::consts::TAU * 0.05 / protocol.physics.control_dt()).floor() as usize;
+    assert_eq!(frames.len(), 2 * period_steps);
+    let travel = hand_travel(&frames);
+    assert!(travel > 0.007 && travel < 0.022, "moved {travel} m for a 10 mm oscillation");
+}
+
+#[test]
+fn random_rotations_turn_the_hand_each_episode() {
+    let rotations = Stage::RandomRotations { name: "rotate".into(), count: 3, move_time: 0.2, hold_time: 0.1, pivot: Pivot::Tcp };
+    let Run { frames, protocol, tcp, .. } = run(rotations);
+    assert_eq!(frames.len(), 3 * (steps_of(0.2, &protocol) + steps_of(0.1, &protocol)));
+    assert!(hand_turn(&frames) > 0.3, "turned at most {} rad in three uniform rotations", hand_turn(&frames));
+    // Each turn ends with the TCP where it was while the hand has swung around it (in between,
+    // the hand's translation and turn are interpolated apart, so the TCP leaves its place).
+    let tcp_at = |f: &Frame| f.hand * nalgebra::Point3::new(0.0, 0.0, tcp);
+    let episode = frames.len() / 3;
+    for end in (1..=3).map(|e| e * episode - 1) {
+        let (tcp_shift, hand_shift) =
+            ((tcp_at(&frames[end]) - tcp_at(&frames[0])).norm(), (frames[end].hand.translation.vector - frames[0].hand.translation.vector).norm());
+        assert!(tcp_shift < 0.005 && hand_shift > 0.01, "after a turn the TCP is {tcp_shift} m from where it was, the hand {hand_shift} m");
+    }
+}
+
+#[test]
+fn random_rotate_translate_moves_the_hand_by_its_distance() {
+    let episodes = Stage::RandomRotateTranslate {
+        name: "rotate_translate".into(),
+        count: 2,
+        move_time: 0.2,
+        hold_time: 0.1,
+        distance_per_k: 0.03,
+        pivot: Pivot::Tcp,
+        drift: false,
+    };
+    let Run { frames, protocol, .. } = run(episodes);
+    assert_eq!(frames.len(), 2 * (steps_of(0.2, &protocol) + steps_of(0.1, &protocol)));
+    let tcp_travel = frames.iter().map(|f| (f.object.translation.vector - frames[0].object.translation.vector).norm()).fold(0.0, f64::max);
+    assert!(tcp_travel > 0.02 && tcp_travel < 0.05, "the held box moved {tcp_travel} m for 30 mm moves");
+}
+
+#[test]
+fn squeeze_and_ramp_press_the_fingers_harder() {
+    // Harder pressing sinks the pads deeper into the box: the fingers' opening shrinks. Only the
+    // motor drive takes a force schedule (`full`'s is refused with these stages), so `se3dif`'s.
+    let squeezed = |force: f64| {
+        let Run { frames, .. } = run_stages("se3dif", vec![Stage::Squeeze { steps: 100, force }], 1);
+        assert_eq!(frames.len(), 100);
+        finger_opening(frames.last().unwrap())
+    };
+    let (soft, hard) = (squeezed(5.0), squeezed(150.0));
+    assert!(hard < soft - 1e-5, "opening {hard} m at 150 N, {soft} m at 5 N");
+
+    let Run { frames, .. } = run_stages("se3dif", vec![Stage::RampForce { steps: 100, increment: 1.5 }], 1);
+    assert_eq!(frames.len(), 100);
+    let (first, last) = (finger_opening(&frames[0]), finger_opening(frames.last().unwrap()));
+    assert!(last < first - 1e-5, "opening {first} m → {last} m over a 150 N ramp");
+}
+
+#[test]
+fn attract_to_pulls_the_hand_toward_its_goal() {
+    let Run { frames, .. } = run(Stage::AttractTo { steps: 200, goal: [0.0, 0.0, 0.3], fraction: 0.05, kp: 1000.0, kd: 20.0 });
+    assert_eq!(frames.len(), 200);
+    let distance = |f: &Frame| (f.hand.translation.vector - Vector3::new(0.0, 0.0, 0.3)).norm();
+    let (before, after) = (distance(&frames[0]), distance(frames.last().unwrap()));
+    assert!(after < 0.5 * before, "{before} m from the goal, then {after} m");
+}
+
+#[test]
+fn hold_until_runs_to_its_step() {
+    let Run { outcome, frames, .. } = run(Stage::HoldUntil { step: 1500 });
+    assert_eq!(outcome.steps, 1500);
+    assert!(!frames.is_empty() && hand_travel(&frames) < 1e-3);
+}
