@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """The library's import graph between its top-level modules (src/<module>/ or src/<module>.rs),
-read from every `crate::<module>` path in the code outside tests. Prints the edges and exits 1 when
-the graph has a cycle, naming it. Used by scripts/test.sh."""
+read from every `crate::<module>` path in the code outside tests, and between its files (every
+`crate::`, `super::` and `self::` path resolved to the file that defines it). Prints the top-level
+edges and exits 1 when either graph has a cycle, naming it: a circle between two files of one
+folder fails as one between folders does. A folder's `mod.rs` may use what the folder holds (it is
+the folder's face), and a `pub use` re-export is no dependency. Used by scripts/test.sh."""
 
 import pathlib
 import re
@@ -42,11 +45,72 @@ def edges() -> dict[str, set[str]]:
     return graph
 
 
-def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
-    state: dict[str, int] = {}
-    stack: list[str] = []
+ModulePath = tuple[str, ...]
+# `crate::a::b`, `super::super::c`, `self::d` and their `::{…}` groups.
+RELATIVE = re.compile(r"\b(?:crate|super|self)(?:::\{[^;]*?\}|(?:::[A-Za-z_][A-Za-z0-9_]*)+(?:::\{[^;]*?\})?)", re.S)
+REEXPORT = re.compile(r"\bpub(?:\([^)]*\))?\s+use\s[^;]*;")
 
-    def visit(node: str) -> list[str] | None:
+
+def module_of(file: pathlib.Path) -> ModulePath:
+    parts = file.relative_to(SRC).with_suffix("").parts
+    return parts[:-1] if parts[-1] == "mod" else parts
+
+
+def flatten(path: str) -> list[str]:
+    """`a::{b, c::{d, e}}` → `a::b`, `a::c::d`, `a::c::e`."""
+    path = re.sub(r"\s", "", path)
+    head, brace, body = path.partition("::{")
+    if not brace:
+        return [path]
+    items, depth, item = [], 0, ""
+    for ch in body[:-1]:
+        depth += (ch == "{") - (ch == "}")
+        if ch == "," and depth == 0:
+            items.append(item)
+            item = ""
+        else:
+            item += ch
+    items.append(item)
+    return [flat for item in items if item for flat in flatten(f"{head}::{item}")]
+
+
+def file_edges() -> dict[ModulePath, set[ModulePath]]:
+    files = {module_of(f): f for f in SRC.rglob("*.rs") if top_module(f) is not None}
+
+    def defining_file(path: list[str]) -> ModulePath | None:
+        for n in range(len(path), 0, -1):
+            if tuple(path[:n]) in files:
+                return tuple(path[:n])
+        return None
+
+    graph: dict[ModulePath, set[ModulePath]] = {}
+    for module, file in files.items():
+        text = REEXPORT.sub("", without_tests(file.read_text()))
+        targets = graph.setdefault(module, set())
+        for found in RELATIVE.findall(text):
+            for path in flatten(found):
+                first, *rest = path.split("::")
+                if first == "crate":
+                    absolute = rest
+                elif first == "self":
+                    absolute = [*module, *rest]
+                else:
+                    base = list(module[:-1])
+                    while rest and rest[0] == "super":
+                        base, rest = base[:-1], rest[1:]
+                    absolute = base + rest
+                target = defining_file(absolute)
+                inside = file.name == "mod.rs" and target is not None and target[: len(module)] == module
+                if target is not None and target != module and not inside:
+                    targets.add(target)
+    return graph
+
+
+def find_cycle(graph: dict) -> list | None:
+    state: dict = {}
+    stack: list = []
+
+    def visit(node) -> list | None:
         state[node] = 1
         stack.append(node)
         for nxt in sorted(graph.get(node, ())):
@@ -73,6 +137,11 @@ def main() -> int:
         print("cycle: " + " -> ".join(cycle), file=sys.stderr)
         return 1
     print("no cycle between the library's top-level modules")
+    cycle = find_cycle(file_edges())
+    if cycle:
+        print("cycle between files: " + " -> ".join("src/" + "/".join(m) for m in cycle), file=sys.stderr)
+        return 1
+    print("no cycle between its files")
     return 0
 
 

@@ -12,7 +12,7 @@ use crate::geometry::mass::MassProperties;
 use crate::geometry::mass::{cached_winding_mass_properties, mesh_mass_properties};
 use crate::geometry::mesh::TriMesh;
 use crate::geometry::surface_error::SurfaceError;
-use crate::inputs::object::ObjectSource;
+use crate::inputs::source::ObjectSource;
 use crate::protocol::Protocol;
 use crate::scene::ObjectModel;
 use crate::scene::gripper::Gripper;

@@ -9,7 +9,7 @@ use anyhow::Result;
 
 use crate::geometry::decomposition::Decomposer;
 use crate::inputs::dataset::object_stem;
-use crate::inputs::object::ObjectSource;
+use crate::inputs::source::ObjectSource;
 use crate::object::{GeometryStats, PreparedObject};
 use crate::pipeline::{Job, Prepared, Sink};
 

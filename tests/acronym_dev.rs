@@ -105,9 +105,35 @@ fn thesis_protocol_gives_table_3_1_numbers_on_the_mug() {
         100.0 * closure["relative"].as_f64().unwrap(),
         100.0 * closure["published_relative"].as_f64().unwrap()
     );
-    assert!(success > 0.2, "the se3dif part holds too few mug grasps: {success}");
-    assert!(robust["absolute"].as_f64().unwrap() <= success);
-    assert!(closure["absolute"].as_f64().unwrap() <= success);
+    // docs/protocol.md's figures for `thesis` on this mug: all 2 000 grasps, and the counts of
+    // these 30. A perturbation that does nothing makes robust ≈ success, far outside both.
+    let counts = [(total["successes"].as_u64().unwrap(), 22), (robust["robust"].as_u64().unwrap(), 2), (closure["in_closure"].as_u64().unwrap(), 9)];
+    for ((count, documented), name) in counts.into_iter().zip(["held", "robust", "in force closure"]) {
+        assert!(count.abs_diff(documented) <= 2, "{count} of 30 {name}; docs/protocol.md says {documented}");
+    }
+    let rates = [
+        ("success", success, 0.7035),
+        ("robust", robust["absolute"].as_f64().unwrap(), 0.07),
+        ("robust of successes", robust["relative"].as_f64().unwrap(), 0.0995),
+        ("force closure", closure["absolute"].as_f64().unwrap(), 0.231),
+        ("force closure of successes", closure["relative"].as_f64().unwrap(), 0.3284),
+        ("published force closure of successes", closure["published_relative"].as_f64().unwrap(), 0.064),
+    ];
+    for (name, rate, documented) in rates {
+        let n = if name.ends_with("of successes") { total["successes"].as_f64().unwrap() } else { 30.0 };
+        let (low, high) = wilson(rate, n, 3.29);
+        assert!(
+            (low..=high).contains(&documented),
+            "{name} {rate:.3} on {n} grasps: its 99.9 % interval [{low:.3}, {high:.3}] misses the documented {documented}"
+        );
+    }
+}
+
+/// Wilson score interval of a rate `p` observed on `n` trials, `z` standard errors wide.
+fn wilson(p: f64, n: f64, z: f64) -> (f64, f64) {
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    (centre - half, centre + half)
 }
 
 /// The closing disturbs the object as FleX's did: our per-grasp closing rotation follows the

@@ -97,6 +97,20 @@ fn pose_quat_csv_with_header_and_json_rows() {
 }
 
 #[test]
+fn csv_rows_with_a_bad_value_or_width_are_refused_by_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (row, file) = ("0,0,0.1,1,0,0,0", dir.path().join("g.csv"));
+    std::fs::write(&file, format!("\"x\", y,z,qw,qx,qy,qz\n{row}\n0,0,0.1,1,0,zero,0\n")).unwrap();
+    let err = format!("{:#}", read_grasp_file_as(&file, GraspFormat::PoseQuat, FRANKA_TIP).unwrap_err());
+    assert!(err.contains("g.csv") && err.contains("line 3") && err.contains("invalid float"), "{err}");
+    std::fs::write(&file, format!("{row}\n{row}\n0,0,0.1,1,0,0\n")).unwrap();
+    let err = format!("{:#}", read_grasp_file_as(&file, GraspFormat::PoseQuat, FRANKA_TIP).unwrap_err());
+    assert!(err.contains("g.csv") && err.contains("row 2 has 6 values, the first has 7"), "{err}");
+    std::fs::write(&file, format!(" {row} \r\n\n{row}\r\n")).unwrap();
+    assert_eq!(read_grasp_file_as(&file, GraspFormat::PoseQuat, FRANKA_TIP).unwrap().poses.len(), 2, "CRLF, blank lines and padding");
+}
+
+#[test]
 fn wrong_shapes_and_conventions_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let matrices = dir.path().join("matrices.npy");

@@ -241,7 +241,7 @@ fn an_object_in_millimetres_is_refused_with_the_likely_cause_and_sizes_are_recor
 
 /// The object's own grasps, as a generated grasp file in the ACRONYM frame.
 fn own_grasps(f: &Fixture, object: &str, file: &str, edit: impl Fn(&mut Pose)) -> String {
-    let source = mjgrasp::inputs::object::ObjectSource::read(std::path::Path::new(&f.object(object)), &f.dataset, 150.0).unwrap();
+    let source = mjgrasp::inputs::source::ObjectSource::read(std::path::Path::new(&f.object(object)), &f.dataset, 150.0).unwrap();
     let mut poses = source.grasps;
     poses.iter_mut().for_each(edit);
     let path = f.path(file);

@@ -89,6 +89,15 @@ fn replays_end_as_their_records_and_write_an_animated_glb() {
     let (status, _, err) = replay(&run, &object, first["grasp_index"].as_u64().unwrap(), &dir.path().join("x.glb"), &cache);
     assert_eq!(status, Some(2), "{err}");
     assert!(err.contains("the replay ended") && err.contains("but the record says"), "{err}");
+
+    // A grasp the run has no record of: the error lists the ones it has.
+    let mut held: Vec<u64> = records.iter().filter(|r| r["object"] == first["object"]).map(|r| r["grasp_index"].as_u64().unwrap()).collect();
+    held.sort();
+    let absent = held.last().unwrap() + 1000;
+    let (status, _, err) = replay(&run, &object, absent, &dir.path().join("y.glb"), &cache);
+    assert_eq!(status, Some(2), "{err}");
+    let list = held.iter().map(u64::to_string).collect::<Vec<_>>().join(", ");
+    assert!(err.contains(&format!("no record of grasp {absent} of object")) && err.contains(&format!("this run has grasps {list} of that object")), "{err}");
 }
 
 #[test]

@@ -12,7 +12,7 @@ use crate::engine::EngineKind;
 use crate::geometry::decomposition::DecompositionParams;
 use crate::inputs::conventions::FrameConvention;
 use crate::inputs::fingerprint::{InputFile, InputRole, check_unchanged};
-use crate::inputs::object::ObjectSource;
+use crate::inputs::source::ObjectSource;
 use crate::metrics::emd::EmdParams;
 use crate::protocol::Protocol;
 use crate::report::jsonl::for_each_record;

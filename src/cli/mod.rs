@@ -205,7 +205,7 @@ fn hulls(args: HullsArgs, worker: &Isolation) -> Result<Outcome> {
 /// One object's parts as OBJ files with their index, into `out/<object>/`.
 fn write_hulls(file: &Path, root: &Path, decomposer: &Decomposer, out: &Path) -> Result<()> {
     use crate::geometry::decomposition::{Parts, hull_files};
-    use crate::inputs::object::ObjectSource;
+    use crate::inputs::source::ObjectSource;
     let source = ObjectSource::read(file, root, crate::geometry::mass::ACRONYM_DENSITY)?;
     let object = crate::object::PreparedObject::load(source, decomposer)?;
     let error = object.geometry.surface_error.context("parts without a surface error")?;

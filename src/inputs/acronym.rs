@@ -10,7 +10,7 @@ use nalgebra::Matrix3;
 
 use crate::geometry::mass::{ACRONYM_DENSITY, MassProperties};
 use crate::geometry::pose::{Pose, RowMajor, poses_from_rows};
-use crate::inputs::object::{MassSpec, ObjectSource};
+use crate::inputs::source::{MassSpec, ObjectSource};
 
 /// Reads an ACRONYM file; `object/file` is resolved against `dataset_root`.
 pub fn read_acronym(h5_path: &Path, dataset_root: &Path) -> Result<ObjectSource> {

@@ -35,7 +35,7 @@ pub fn dataset_objects(root: &Path) -> Result<Vec<PathBuf>> {
 }
 
 fn mesh_objects(root: &Path) -> Result<Vec<PathBuf>> {
-    use crate::inputs::object::{MESH_EXTENSIONS, extension};
+    use crate::inputs::source::{MESH_EXTENSIONS, extension};
     let mut files: Vec<PathBuf> = std::fs::read_dir(root)
         .with_context(|| format!("{}: cannot list", root.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))

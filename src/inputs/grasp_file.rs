@@ -141,16 +141,18 @@ fn read_npz_array(path: &Path) -> Result<(ArrayD<f64>, String, Option<Vec<f64>>)
     Ok((array, name, scores))
 }
 
-/// Comma-separated rows of numbers; a first line that is not numeric is a header.
+/// Comma-separated rows of numbers; a first record that is not numeric is a header. Rows of other
+/// widths are read as they are, so that [`rows_to_array`] names the row that differs.
 fn read_csv_rows(path: &Path) -> Result<ArrayD<f64>> {
-    let text = std::fs::read_to_string(path)?;
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_path(path)?;
     let mut rows: Vec<Vec<f64>> = Vec::new();
-    for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let parsed: Result<Vec<f64>, _> = line.split(',').map(|v| v.trim().parse::<f64>()).collect();
-        match parsed {
+    for (i, record) in reader.records().enumerate() {
+        let record = record?;
+        let line = record.position().map_or(i as u64 + 1, |p| p.line());
+        match record.iter().map(str::parse::<f64>).collect::<Result<Vec<f64>, _>>() {
             Ok(row) => rows.push(row),
             Err(_) if i == 0 => continue,
-            Err(e) => bail!("line {}: {e}", i + 1),
+            Err(e) => bail!("line {line}: {e}"),
         }
     }
     rows_to_array(rows)

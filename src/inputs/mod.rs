@@ -8,3 +8,4 @@ pub mod grasp_file;
 pub mod manifest;
 pub mod mesh;
 pub mod object;
+pub mod source;

@@ -15,62 +15,13 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use serde::Deserialize;
 
 use crate::geometry::mass::ACRONYM_DENSITY;
-use crate::geometry::mass::MassProperties;
 use crate::geometry::pose::Pose;
 use crate::inputs::grasp_file::read_grasp_file_as;
 use crate::inputs::manifest::GraspSets;
+use crate::inputs::source::{DEFAULT_FRICTION, MESH_EXTENSIONS, MassSpec, ObjectSource, extension};
 
-/// ACRONYM's friction coefficient, the default for objects without one.
-pub const DEFAULT_FRICTION: f64 = 1.0;
-
-/// The mesh file extensions an object can be given as.
-pub const MESH_EXTENSIONS: [&str; 5] = ["obj", "stl", "ply", "glb", "gltf"];
-
-/// What is known of an object's mass; the rest comes from its mesh.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MassSpec {
-    pub mass: Option<f64>,
-    pub density: Option<f64>,
-    pub com: Option<[f64; 3]>,
-    /// About the COM, in the object's frame.
-    pub inertia: Option<Matrix3<f64>>,
-}
-
-impl MassSpec {
-    pub fn given(mp: MassProperties) -> Self {
-        MassSpec { mass: Some(mp.mass), density: None, com: Some(mp.com), inertia: Some(mp.inertia) }
-    }
-
-    pub fn at_density(density: f64) -> Self {
-        MassSpec { mass: None, density: Some(density), com: None, inertia: None }
-    }
-
-    /// Mass, COM and inertia all given: nothing is taken from the mesh.
-    pub fn complete(&self) -> Option<MassProperties> {
-        Some(MassProperties { mass: self.mass?, com: self.com?, inertia: self.inertia? })
-    }
-}
-
-/// Everything an object's file says about it (and, for an ACRONYM file, its grasps).
-#[derive(Debug, Clone)]
-pub struct ObjectSource {
-    /// The file's stem, e.g. `Mug_10f6e09036350e92b3f21f1137c3c347_0.0002682457830986903`.
-    pub name: String,
-    pub class: String,
-    /// The file the object was read from (h5, mesh or spec).
-    pub file: PathBuf,
-    pub mesh_path: PathBuf,
-    /// Multiplies the mesh's coordinates (into metres).
-    pub scale: f64,
-    pub friction: f64,
-    pub mass: MassSpec,
-    /// Turns the file's frame into the simulation's, whose +z is up (identity for ACRONYM).
-    pub up: Rotation3<f64>,
-    pub grasps: Vec<Pose>,
-    /// `grasps/qualities/flex/object_in_gripper`, when present.
-    pub labels: Option<Vec<bool>>,
-}
-
+// The readers live here, with the formats they dispatch to; the type is in `source` so that the
+// formats can build it without importing their dispatcher.
 impl ObjectSource {
     /// Reads any object file; `dataset_root` resolves an ACRONYM file's `object/file`, `density`
     /// gives a bare mesh its mass.
@@ -91,11 +42,6 @@ impl ObjectSource {
             Some("json") => read_spec(file).map(|spec| Some(spec.mesh_path)),
             _ => Ok(None),
         }
-    }
-
-    /// A grasp pose given in the object file's frame, in the simulation's.
-    pub fn pose_in_simulation(&self, pose: &Pose) -> Pose {
-        nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), self.up.into()) * pose
     }
 }
 
@@ -133,10 +79,6 @@ pub fn read_object(path: &Path, dataset_root: &Path, density: f64, sets: Option<
     source.grasps = set.poses.iter().map(|p| source.pose_in_simulation(p)).collect();
     source.labels = None;
     Ok(Loaded { source, scores: set.scores, dataset_good })
-}
-
-pub fn extension(file: &Path) -> Option<String> {
-    file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase)
 }
 
 fn stem(file: &Path) -> Result<String> {

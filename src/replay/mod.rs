@@ -7,9 +7,10 @@ pub mod compare_page;
 pub mod glb;
 pub mod page;
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use serde_json::json;
 
 use crate::batch::grasp_seed;
@@ -113,15 +114,40 @@ pub fn verdict(success: bool, stage: &Option<String>) -> String {
     if success { "held".into() } else { format!("failed at {}", stage.as_deref().unwrap_or("?")) }
 }
 
+/// The record of `grasp` of `object`; when there is none, the error lists what the run has
+/// (a `--sample` run holds only some grasps of each object).
 fn find_record(path: &Path, object: &str, grasp: usize) -> Result<GraspRecord> {
-    let mut found = None;
+    let (mut found, mut grasps, mut objects) = (None, BTreeSet::new(), BTreeSet::new());
     for_each_record(path, |r, _| {
-        if r.object == object && r.grasp_index == grasp {
-            found = Some(r);
+        if r.object == object {
+            grasps.insert(r.grasp_index);
+            if r.grasp_index == grasp {
+                found = Some(r);
+                return Ok(());
+            }
+        } else {
+            objects.insert(r.object);
         }
         Ok(())
     })?;
-    found.with_context(|| format!("{}: no record of grasp {grasp} of object {object}", path.display()))
+    found.ok_or_else(|| {
+        let has = match grasps.is_empty() {
+            false => format!("this run has grasps {} of that object", listed(&grasps)),
+            true if objects.is_empty() => "this run has no records".to_string(),
+            true => format!("this run has no record of that object; it has {}", listed(&objects)),
+        };
+        anyhow!("{}: no record of grasp {grasp} of object {object}: {has}", path.display())
+    })
+}
+
+/// The first values, then how many there are in all.
+fn listed<T: std::fmt::Display>(values: &BTreeSet<T>) -> String {
+    const SHOWN: usize = 12;
+    let first: Vec<String> = values.iter().take(SHOWN).map(ToString::to_string).collect();
+    match values.len() > SHOWN {
+        true => format!("{}, … ({} in all)", first.join(", "), values.len()),
+        false => first.join(", "),
+    }
 }
 
 /// Each stage with the times it began and ended.
