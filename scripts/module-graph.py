@@ -46,8 +46,8 @@ def edges() -> dict[str, set[str]]:
 
 
 ModulePath = tuple[str, ...]
-# `crate::a::b`, `super::super::c`, `self::d` and their `::{…}` groups.
-RELATIVE = re.compile(r"\b(?:crate|super|self)(?:::\{[^;]*?\}|(?:::[A-Za-z_][A-Za-z0-9_]*)+(?:::\{[^;]*?\})?)", re.S)
+# `crate::a::b`, `super::super::c`, `self::d`, their `::{…}` groups and `::*` globs.
+RELATIVE = re.compile(r"\b(?:crate|super|self)(?:::\{[^;]*?\}|::\*|(?:::[A-Za-z_][A-Za-z0-9_]*)+(?:::\{[^;]*?\}|::\*)?)", re.S)
 REEXPORT = re.compile(r"\bpub(?:\([^)]*\))?\s+use\s[^;]*;")
 
 
@@ -58,7 +58,7 @@ def module_of(file: pathlib.Path) -> ModulePath:
 
 def flatten(path: str) -> list[str]:
     """`a::{b, c::{d, e}}` → `a::b`, `a::c::d`, `a::c::e`."""
-    path = re.sub(r"\s", "", path)
+    path = re.sub(r"\s", "", path).removesuffix("::*")
     head, brace, body = path.partition("::{")
     if not brace:
         return [path]

@@ -231,13 +231,17 @@ mod tests {
 
     #[test]
     fn cpu_time_advances_with_work() {
+        // Work until 20 ms of CPU show, however loaded the machine (a busy machine gives this
+        // thread less of the wall time); a clock that does not advance fails after 20 s.
         let before = process_cpu_seconds();
         let mut x = 0u64;
         let started = Instant::now();
-        while started.elapsed().as_millis() < 50 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        while process_cpu_seconds() - before < 0.02 && started.elapsed().as_secs() < 20 {
+            for _ in 0..100_000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
         }
         std::hint::black_box(x);
-        assert!(process_cpu_seconds() - before > 0.02);
+        assert!(process_cpu_seconds() - before >= 0.02, "20 s of work showed no CPU time");
     }
 }
