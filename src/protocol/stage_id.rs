@@ -217,5 +217,18 @@ mod tests {
         }
         let error = full.check_stage_names().unwrap_err();
         assert!(error.contains("`final`") && error.contains("failure outside the stages"), "{error}");
+        if let Some(Stage::Oscillate { name, .. }) = full.robustness.first_mut() {
+            *name = "start".into();
+        }
+        let error = full.check_stage_names().unwrap_err();
+        assert!(error.contains("`start`") && error.contains("a replay's frames before the first stage"), "{error}");
+    }
+
+    #[test]
+    fn frames_name_what_was_running() {
+        let lift = Protocol::preset("lift").unwrap();
+        let hold = StageId { phase: Phase::Trial, index: 2 };
+        let names = [Running::Start, Running::Stage(hold), Running::End].map(|r| lift.running_name(r));
+        assert_eq!(names, ["start", "hold_after_gravity", "end"]);
     }
 }
