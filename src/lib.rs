@@ -18,6 +18,7 @@ pub mod inputs;
 pub mod layout;
 pub mod merge;
 pub mod metrics;
+pub mod notice;
 pub mod object;
 pub mod outcome;
 pub mod panic;

@@ -162,7 +162,7 @@ fn mass_properties(source: &ObjectSource, mesh: &TriMesh, cache: &HullCache) -> 
     let (volume, unit) = if watertight {
         mesh_mass_properties(mesh, 1.0).with_context(degenerate)?
     } else {
-        cached_winding_mass_properties(mesh, cache).with_context(degenerate)?
+        cached_winding_mass_properties(mesh, cache, &source.name).with_context(degenerate)?
     };
     if let Some(given) = source.mass.complete() {
         return Ok((volume, given, MassOrigin::File));

@@ -1,7 +1,8 @@
 //! Progress of a run on stderr: one bar over all grasps with rate and ETA on a terminal, a plain
 //! log line every 30 s otherwise (cluster logs), a line per finished object in both; nothing but
 //! errors with `--quiet`. Several objects are in flight at once, so the bar counts grasps of the
-//! run, not of one object; its length grows as objects are prepared.
+//! run, not of one object; its length grows as objects are prepared. The cold stages' notices
+//! (crate::notice) print above the bar while it is drawn.
 
 use std::io::IsTerminal;
 use std::time::{Duration, Instant};
@@ -32,6 +33,8 @@ pub struct Progress {
 
 impl Progress {
     pub fn new(quiet: bool, objects: usize) -> Self {
+        // The cold stages' notices (crate::notice) follow the run's --quiet.
+        crate::notice::set_quiet(quiet);
         let mode = match (quiet, std::io::stderr().is_terminal()) {
             (true, _) => Mode::Quiet,
             (false, true) => Mode::Bar,
@@ -42,6 +45,10 @@ impl Progress {
                 ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} grasps {per_sec} ETA {eta}").expect("valid template").progress_chars("=> ");
             ProgressBar::new(0).with_style(style)
         });
+        if let Some(bar) = &bar {
+            let bar = bar.clone();
+            crate::notice::set_printer(Some(Box::new(move |text| bar.println(text))));
+        }
         let now = Instant::now();
         let mut progress = Progress { mode, objects, prepared: 0, written: 0, grasps: 0, done: 0, started: now, last_log: now, bar };
         progress.set_prefix();
@@ -118,6 +125,14 @@ impl Progress {
     pub fn finish(&self) {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        if self.bar.is_some() {
+            crate::notice::set_printer(None);
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Collision geometry: parts written with `mjgrasp hulls` and read back with `--hulls` give the
 //! records of decomposing; bad part files are named; CoACD runs through its C library in a child
 //! process, and a library that aborts costs each object, never the run; plane cuts cover the
-//! surface.
+//! surface; a cold open mesh announces its slow stages.
 
 mod common;
 
@@ -287,4 +287,36 @@ fn a_killed_run_takes_its_decomposition_workers_along() {
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     assert!(!alive(workers[0]), "the worker outlived its killed parent");
+}
+
+#[test]
+fn a_cold_open_mesh_announces_its_mass_and_decomposition_with_their_times_and_a_warm_one_is_silent() {
+    let dir = tempfile::tempdir().unwrap();
+    // A canister with a hole in its wall: not watertight, so its mass is integrated.
+    let mut mesh = mjgrasp::demo::shapes::cylinder(0.03, 0.12);
+    mesh.triangles.remove(mesh.triangles.len() / 2);
+    let mesh_file = dir.path().join("holed.obj");
+    mesh.write_obj(&mesh_file).unwrap();
+    let grasps = dir.path().join("grasps.json");
+    std::fs::write(&grasps, "[[[1,0,0,0],[0,1,0,0],[0,0,1,-0.07],[0,0,0,1]]]").unwrap();
+    let run = |cache: &str, out: &str, quiet: bool| {
+        let (cache, out) = (dir.path().join(cache), dir.path().join(out));
+        let mut args = vec!["eval", "--mesh", mesh_file.to_str().unwrap(), "--grasps", grasps.to_str().unwrap(), "--format", "acronym"];
+        args.extend(["--gripper", "franka", "--cache", cache.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        if quiet {
+            args.push("--quiet");
+        }
+        let done = mjgrasp(&args);
+        assert_eq!(done.status.code(), Some(0), "{}", stderr(&done));
+        stderr(&done)
+    };
+    let cold = run("cache", "cold", false);
+    for line in ["holed: mass by winding number (", "holed: mass integrated in ", "holed: decomposing with cuts (", "holed: decomposed into "] {
+        assert!(cold.contains(line), "{line:?} missing from:\n{cold}");
+    }
+    assert!(cold.lines().any(|l| l.contains("decomposed into") && l.ends_with(" s")), "the decomposition's time: {cold}");
+    let warm = run("cache", "warm", false);
+    assert!(!warm.contains("mass by winding number") && !warm.contains("decomposing with"), "a warm cache has no cold stages: {warm}");
+    let quiet = run("other-cache", "quiet", true);
+    assert!(!quiet.contains("decomposing with") && !quiet.contains("mass integrated"), "--quiet: {quiet}");
 }

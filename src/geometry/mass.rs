@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::cache::HullCache;
 use crate::geometry::mesh::TriMesh;
+use crate::notice::{self, Stage};
 
 /// Mass properties of the object in the scaled mesh frame (inertia about the COM, mesh axes).
 #[derive(Debug, Clone, PartialEq)]
@@ -96,13 +97,17 @@ pub fn winding_mass_properties(mesh: &TriMesh, density: f64) -> Result<(f64, Mas
 }
 
 /// [`winding_mass_properties`] at unit density, read from `cache` when a run stored it for this
-/// mesh (the integral is the costly part of reading a large open mesh), else computed and stored.
-pub fn cached_winding_mass_properties(mesh: &TriMesh, cache: &HullCache) -> Result<(f64, MassProperties)> {
-    let key = mesh.digest(b"mjgrasp-winding-mass-v1", &(WINDING_GRID as u64).to_le_bytes());
+/// mesh (the integral is the costly part of reading a large open mesh), else computed (with a
+/// notice naming `object`) and stored.
+pub fn cached_winding_mass_properties(mesh: &TriMesh, cache: &HullCache, object: &str) -> Result<(f64, MassProperties)> {
+    // v2 (0.12): the winding number's second-order tree, whose cells near ½ may fall otherwise.
+    let key = mesh.digest(b"mjgrasp-winding-mass-v2", &(WINDING_GRID as u64).to_le_bytes());
     if let Some(entry) = cache.read(&key).and_then(|bytes| serde_json::from_slice::<UnitMass>(&bytes).ok()) {
         return Ok(entry.properties());
     }
+    let stage = Stage::start(object, &format!("mass by winding number ({} triangles, not watertight)", notice::count(mesh.triangles.len())));
     let (volume, unit) = winding_mass_properties(mesh, 1.0)?;
+    stage.done("mass integrated");
     let entry = UnitMass { volume, com: unit.com, inertia: unit.inertia.as_slice().try_into().expect("3 × 3") };
     cache.write(&key, &serde_json::to_vec(&entry).expect("numbers serialise"));
     Ok((volume, unit))
@@ -238,6 +243,19 @@ mod tests {
         assert!((v_open - v_exact).abs() / v_exact > 0.1);
     }
 
+    /// The grid's cells whose centre has a winding number of ½ or more, by `winding`.
+    fn cells_inside(grid: &Grid, winding: impl Fn(&Vector3<f64>) -> f64) -> usize {
+        let mut inside = 0;
+        for i in 0..grid.cells[0] {
+            for j in 0..grid.cells[1] {
+                for k in 0..grid.cells[2] {
+                    inside += (winding(&grid.centre([i, j, k], 1)) >= 0.5) as usize;
+                }
+            }
+        }
+        inside
+    }
+
     #[test]
     fn blocks_classified_at_once_count_the_cells_one_query_per_cell_would() {
         // A shallow bowl with every 7th triangle gone: open, with holes the winding number spans.
@@ -246,16 +264,25 @@ mod tests {
         let (volume, _) = winding_mass_properties(&mesh, 1.0).unwrap();
         let winding = crate::geometry::winding::WindingNumber::new(&mesh);
         let grid = Grid::around(&mesh);
-        let mut inside = 0usize;
-        for i in 0..grid.cells[0] {
-            for j in 0..grid.cells[1] {
-                for k in 0..grid.cells[2] {
-                    inside += (winding.at(&grid.centre([i, j, k], 1)) >= 0.5) as usize;
-                }
-            }
-        }
+        let inside = cells_inside(&grid, |p| winding.at(p));
         assert!(inside > 1000);
         assert_eq!((volume / grid.h.powi(3)).round() as usize, inside);
+    }
+
+    #[test]
+    fn an_open_meshs_volume_is_within_two_thousandths_of_the_exact_winding_numbers() {
+        // The bowl with holes, and the same bowl's cells counted by every triangle's exact solid
+        // angle (no tree, no expansion): the reference the fast integral answers to.
+        let mut mesh = crate::demo::shapes::vessel(0.05, 0.07, 0.025, 0.004);
+        mesh.triangles = mesh.triangles.iter().enumerate().filter(|(i, _)| i % 5 != 2).map(|(_, t)| *t).collect();
+        let (volume, _) = winding_mass_properties(&mesh, 1.0).unwrap();
+        let winding = crate::geometry::winding::WindingNumber::new(&mesh);
+        let grid = Grid::around(&mesh);
+        let inside = cells_inside(&grid, |p| winding.exact_at(p));
+        let exact = inside as f64 * grid.h.powi(3);
+        assert!(inside > 1000);
+        // 0.15 % here: the cells the expansion moves across ½ lie along the holes.
+        assert!((volume - exact).abs() / exact < 2e-3, "{volume} against {exact}");
     }
 
     #[test]

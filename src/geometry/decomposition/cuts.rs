@@ -73,6 +73,9 @@ impl CutsParams {
 const MAX_EXCESS_MM: f64 = 3.0;
 /// Points sampled on a candidate part's hull to measure its excess.
 const SAMPLES_PER_PART: usize = 160;
+/// Points this close to an open mesh (m) count as on it: their excess is their distance, inside
+/// or not (a thousandth of the 1 mm tolerance).
+const ON_SURFACE: f64 = 1e-6;
 /// Faces whose centres are measured besides the samples, the widest first.
 const WIDEST_FACES: usize = 16;
 /// Cut positions along each axis, as fractions of the piece's extent.
@@ -129,12 +132,26 @@ impl Tolerance {
 
 /// Measures a part's excess against the object as `surface_error` does, on fewer points: 0
 /// inside the object, else the distance to its surface. Inside is judged by the surface's
-/// pseudo-normals (Bærentzen and Aanæs 2005: free with the distance query) on a closed mesh,
-/// and by the winding number on an open one, where pseudo-normals mislead near the holes.
+/// pseudo-normals (Bærentzen and Aanæs 2005: free with the distance query) on a closed mesh, and
+/// on an open one wherever its holes are too far to matter, else by the winding number.
+///
+/// Why the holes' distance decides: the winding number of an open mesh is that of the mesh with
+/// its holes closed (0 or 1, the side the pseudo-normals tell) less the solid angle of each hole
+/// over 4π, and a hole spans less solid angle than a sphere holding its rim. So where the holes'
+/// spheres together span less than a quarter of a winding number, both tests say the same. On the
+/// GraspGen example (20 000 triangles, 111 open edges) a winding query costs ~800 tree nodes, and
+/// asking it for every sample made nine tenths of the decomposition's time.
 struct Judge {
     winding: Option<WindingNumber>,
     surface: parry3d_f64::shape::TriMesh,
+    /// The spheres (centre, radius) holding each connected run of edges that are open or not
+    /// used once each way (holes' rims, seams between triangles wound opposite ways, fins).
+    holes: Vec<(Vector3<f64>, f64)>,
 }
+
+/// Where the holes may move the winding number by this much, it is asked (the margin the mass
+/// integral also keeps from ½).
+const HOLE_MARGIN: f64 = 0.25;
 
 impl Judge {
     fn new(mesh: &TriMesh) -> Result<Judge> {
@@ -147,7 +164,20 @@ impl Judge {
             bail!("the mesh cannot be indexed for distance queries");
         };
         let winding = (!mesh.is_watertight()).then(|| WindingNumber::new(mesh));
-        Ok(Judge { winding, surface })
+        let holes = if winding.is_some() { hole_spheres(surface.vertices(), surface.indices()) } else { Vec::new() };
+        Ok(Judge { winding, surface, holes })
+    }
+
+    /// At most how far the holes move the winding number at `p` from its closed mesh's 0 or 1:
+    /// the sum over the holes of the solid angle of their spheres, over 4π (1 inside one).
+    fn holes_share(&self, p: &Vector3<f64>) -> f64 {
+        self.holes
+            .iter()
+            .map(|(centre, radius)| {
+                let distance = (p - centre).norm();
+                if distance <= *radius { 1.0 } else { (1.0 - (1.0 - (radius / distance).powi(2)).sqrt()) / 2.0 }
+            })
+            .sum()
     }
 
     fn piece(&self, triangles: Vec<Triangle>) -> Option<Piece> {
@@ -184,15 +214,60 @@ impl Judge {
     }
 
     /// How far `p` lies outside the solid, m (0 inside). The winding number decides inside where
-    /// the mesh has one; the projection, the costlier query, is made only for points outside it.
+    /// the mesh has one, but not for a point within [`ON_SURFACE`] of the surface: its excess is
+    /// that small whichever side it is on, and there the winding number, near ½, is costliest
+    /// (a part's samples on the faces it shares with the mesh are all such points).
     fn excess_at(&self, p: &Vector3<f64>) -> f64 {
-        if self.winding.as_ref().is_some_and(|winding| winding.at(p) >= 0.5) {
-            return 0.0;
-        }
         let point = PVector::new(p.x, p.y, p.z);
         let projection = self.surface.project_local_point(point, false);
-        if self.winding.is_none() && projection.is_inside { 0.0 } else { (point - projection.point).length() }
+        let distance = (point - projection.point).length();
+        let inside = match &self.winding {
+            Some(winding) if self.holes_share(p) >= HOLE_MARGIN => distance > ON_SURFACE && winding.at(p) >= 0.5,
+            _ => projection.is_inside,
+        };
+        if inside { 0.0 } else { distance }
     }
+}
+
+/// The spheres holding each connected run of the edges that are not used exactly once each
+/// way: centred on the run's bounding box, through its farthest vertex.
+fn hole_spheres(vertices: &[PVector], triangles: &[[u32; 3]]) -> Vec<(Vector3<f64>, f64)> {
+    let mut uses: std::collections::BTreeMap<(u32, u32), (u32, u32)> = std::collections::BTreeMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let entry = uses.entry((a.min(b), a.max(b))).or_default();
+            if a < b { entry.0 += 1 } else { entry.1 += 1 }
+        }
+    }
+    // Union-find over the vertices of the edges that are not (1, 1).
+    let mut parent: std::collections::BTreeMap<u32, u32> = std::collections::BTreeMap::new();
+    fn root(parent: &mut std::collections::BTreeMap<u32, u32>, v: u32) -> u32 {
+        let up = *parent.entry(v).or_insert(v);
+        if up == v {
+            v
+        } else {
+            let top = root(parent, up);
+            parent.insert(v, top);
+            top
+        }
+    }
+    for (&(a, b), _) in uses.iter().filter(|(_, uses)| **uses != (1, 1)) {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        parent.insert(ra.max(rb), ra.min(rb));
+    }
+    let mut runs: std::collections::BTreeMap<u32, Vec<Vector3<f64>>> = std::collections::BTreeMap::new();
+    for v in parent.keys().copied().collect::<Vec<_>>() {
+        let p = vertices[v as usize];
+        runs.entry(root(&mut parent, v)).or_default().push(Vector3::new(p.x, p.y, p.z));
+    }
+    runs.into_values()
+        .map(|points| {
+            let (lo, hi) = points.iter().fold((points[0], points[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+            let centre = (lo + hi) / 2.0;
+            (centre, points.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max))
+        })
+        .collect()
 }
 
 /// The triangles' corners, each once, in a fixed order.
@@ -453,6 +528,57 @@ mod tests {
     use super::*;
     use crate::demo::shapes;
     use crate::geometry::surface_error::surface_error;
+
+    #[test]
+    fn an_open_meshs_inside_is_the_winding_numbers_whether_pseudo_normals_or_the_winding_number_judge_it() {
+        use rand::{Rng, SeedableRng};
+        // A vessel with one wall triangle (8 cm tall) missing and one without its bottom: on both,
+        // pseudo-normals judge the points farther from the hole than 1.15 times its sphere's
+        // radius (three quarters of these), the winding number the others.
+        let wall_hole = {
+            let mut mesh = shapes::vessel(0.05, 0.07, 0.08, 0.006);
+            mesh.triangles.remove(mesh.triangles.len() / 3);
+            mesh
+        };
+        let no_bottom = {
+            let mut mesh = shapes::vessel(0.05, 0.07, 0.08, 0.006);
+            mesh.triangles.retain(|t| t.iter().any(|&i| mesh.vertices[i as usize][2] > 1e-9));
+            mesh
+        };
+        for mesh in [wall_hole, no_bottom] {
+            let judge = Judge::new(&mesh).unwrap();
+            let winding = judge.winding.as_ref().expect("the mesh is open");
+            let (lo, hi) = mesh.bounds();
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            let (mut by_pseudo_normals, mut checked) = (0, 0);
+            for _ in 0..3000 {
+                let p = Vector3::from([0, 1, 2].map(|i| lo[i] + rng.random::<f64>() * (hi[i] - lo[i])));
+                by_pseudo_normals += (judge.holes_share(&p) < HOLE_MARGIN) as usize;
+                let exact = winding.exact_at(&p);
+                if (exact - 0.5).abs() < 0.01 {
+                    continue;
+                }
+                checked += 1;
+                let distance = judge.surface.distance_to_local_point(PVector::new(p.x, p.y, p.z), false);
+                let expected = if exact >= 0.5 { 0.0 } else { distance };
+                assert!((judge.excess_at(&p) - expected).abs() < 1e-12, "{p:?}: winding {exact}, excess {} against {expected}", judge.excess_at(&p));
+            }
+            assert!(checked > 2500);
+            let share = by_pseudo_normals as f64 / 3000.0;
+            assert!((0.5..0.95).contains(&share), "{share} of the points judged by pseudo-normals: both ways are tried");
+        }
+        // Where they differ: above a box without its lid, the walls' pseudo-normals say inside
+        // (behind the walls' outward normals), the winding number outside (below ½).
+        let mut lidless = shapes::box_mesh(0.1, 0.1, 0.1);
+        lidless.triangles.retain(|t| !t.iter().all(|&i| lidless.vertices[i as usize][2] > 0.099));
+        let judge = Judge::new(&lidless).unwrap();
+        for height in [0.102, 0.105, 0.11, 0.12] {
+            let p = Vector3::new(0.0, 0.0, height);
+            assert!(judge.winding.as_ref().unwrap().exact_at(&p) < 0.5);
+            assert!(judge.surface.project_local_point(PVector::new(p.x, p.y, p.z), false).is_inside, "the pseudo-normals' answer");
+            assert!(judge.excess_at(&p) > 0.04, "{height}: {}", judge.excess_at(&p));
+        }
+    }
 
     #[test]
     fn a_convex_mesh_is_one_exact_part() {

@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::cache::HullCache;
 use crate::geometry::mesh::TriMesh;
 use crate::geometry::surface_error::{SurfaceError, surface_error};
+use crate::notice::{self, Stage};
 
 pub use coacd::{CoacdParams, Preprocess};
 pub use cuts::CutsParams;
@@ -304,6 +305,7 @@ impl Decomposer {
         if let Some(made) = self.cached_entry(&key, params) {
             return Ok(from_cache(made));
         }
+        let stage = Stage::start(name, &format!("decomposing with {} ({} triangles)", params.backend(), notice::count(mesh.triangles.len())));
         let made = match &self.isolation {
             Isolation::InProcess => {
                 backend_available(params)?;
@@ -314,6 +316,10 @@ impl Decomposer {
                 child::decompose(program, args, mesh, params, loan.threads)?
             }
         };
+        stage.done(&match &made {
+            Ok(parts) => format!("decomposed into {} parts", parts.hulls.hulls.len()),
+            Err(_) => "decomposition failed".to_string(),
+        });
         let stored = match &made {
             Ok(parts) => Stored::Parts(parts.clone()),
             Err(why) => Stored::Failed { failed: why.clone(), mjgrasp: crate::VERSION.into() },
@@ -409,9 +415,12 @@ pub fn check_parts(hulls: &[Vec<[f64; 3]>]) -> Result<(), String> {
 fn cache_key(mesh: &TriMesh, params: &DecompositionParams) -> String {
     // A backend whose parts change for the same settings gets a new tag: the cuts' second
     // revision (0.7) merges parts and rejects hulls that drop points; the third (0.11) seeds each
-    // piece's samples from its hull.
+    // piece's samples from its hull; the fourth (0.12) judges an open mesh's inside by its
+    // pseudo-normals away from its holes. A watertight mesh's parts did not change in the fourth,
+    // so they keep the third's entries.
     let tag: &[u8] = match params {
-        DecompositionParams::Cuts(_) => b"mjgrasp-hulls-v3-cuts3",
+        DecompositionParams::Cuts(_) if mesh.is_watertight() => b"mjgrasp-hulls-v3-cuts3",
+        DecompositionParams::Cuts(_) => b"mjgrasp-hulls-v3-cuts4",
         _ => b"mjgrasp-hulls-v3",
     };
     mesh.digest(tag, &serde_json::to_vec(params).expect("params serialise"))

@@ -1,0 +1,93 @@
+//! One-line notices on stderr for the stages that take seconds before a run's first grasp (an
+//! object's mass by winding number, its decomposition): what is being done to which object, then
+//! how long it took, so a large mesh is never half a minute of silence. `--quiet` silences them,
+//! like ripgrep's messages, through one process-wide switch: the geometry that prints them is
+//! called from every command and from Python, which need not pass it down.
+
+use std::sync::RwLock;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+/// Where notices go instead of stderr while a progress bar is drawn there (above the bar).
+type Printer = Box<dyn Fn(&str) + Send + Sync>;
+static PRINTER: RwLock<Option<Printer>> = RwLock::new(None);
+
+/// Silences (or restores) the notices of this process.
+pub fn set_quiet(quiet: bool) {
+    QUIET.store(quiet, Ordering::Relaxed);
+}
+
+/// Sends the notices to `printer` (a progress bar's line above it), or back to stderr with `None`.
+pub fn set_printer(printer: Option<Printer>) {
+    *PRINTER.write().unwrap_or_else(|poisoned| poisoned.into_inner()) = printer;
+}
+
+fn say(text: &str) {
+    if QUIET.load(Ordering::Relaxed) {
+        return;
+    }
+    match PRINTER.read().unwrap_or_else(|poisoned| poisoned.into_inner()).as_ref() {
+        Some(printer) => printer(text),
+        None => eprintln!("{text}"),
+    }
+}
+
+/// A cold stage of one object, announced when it starts and timed until [`Stage::done`].
+pub struct Stage {
+    object: String,
+    started: Instant,
+}
+
+impl Stage {
+    /// Announces `what` (e.g. "decomposing with cuts, 20 000 triangles") for `object`.
+    pub fn start(object: &str, what: &str) -> Stage {
+        say(&format!("mjgrasp: {object}: {what}…"));
+        Stage { object: object.to_string(), started: Instant::now() }
+    }
+
+    /// Says what the stage gave (e.g. "decomposed into 64 parts") and its time.
+    pub fn done(self, what: &str) {
+        say(&format!("mjgrasp: {}: {what} in {}", self.object, seconds(self.started.elapsed().as_secs_f64())));
+    }
+}
+
+/// A duration with three significant digits: 0.734 s, 5.64 s, 31.2 s, 312 s.
+pub fn seconds(s: f64) -> String {
+    match s {
+        s if s < 1.0 => format!("{s:.3} s"),
+        s if s < 10.0 => format!("{s:.2} s"),
+        s if s < 100.0 => format!("{s:.1} s"),
+        s => format!("{s:.0} s"),
+    }
+}
+
+/// A count with thin groups of thousands as the notices print it: 20 000.
+pub fn count(n: usize) -> String {
+    let digits = n.to_string();
+    let mut grouped = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            grouped.push(' ');
+        }
+        grouped.push(c);
+    }
+    grouped
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn durations_keep_three_significant_digits_and_counts_group_thousands() {
+        assert_eq!(seconds(0.7342), "0.734 s");
+        assert_eq!(seconds(5.638), "5.64 s");
+        assert_eq!(seconds(31.24), "31.2 s");
+        assert_eq!(seconds(312.4), "312 s");
+        assert_eq!(count(20000), "20 000");
+        assert_eq!(count(999), "999");
+        assert_eq!(count(1234567), "1 234 567");
+    }
+}
