@@ -270,9 +270,13 @@ fn hole_spheres(vertices: &[PVector], triangles: &[[u32; 3]]) -> Vec<(Vector3<f6
         .collect()
 }
 
-/// The triangles' corners, each once, in a fixed order.
+/// The triangles' corners, each once, in a fixed order. Most corners are shared by several
+/// triangles, so they are first kept once by their bits (in the order they come, which keeps the
+/// sort's choice among points equal but for a zero's sign): sorting a large piece's corners was a
+/// fifth of decomposing a 20 000-triangle mesh.
 fn distinct_points(triangles: &[Triangle]) -> Vec<[f64; 3]> {
-    let mut points: Vec<[f64; 3]> = triangles.iter().flatten().map(|v| [v.x, v.y, v.z]).collect();
+    let mut seen = std::collections::HashSet::with_capacity(triangles.len() * 2);
+    let mut points: Vec<[f64; 3]> = triangles.iter().flatten().map(|v| [v.x, v.y, v.z]).filter(|p| seen.insert(p.map(f64::to_bits))).collect();
     points.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
     points.dedup();
     points
