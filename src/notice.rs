@@ -63,6 +63,17 @@ pub fn seconds(s: f64) -> String {
     }
 }
 
+/// `n` and the noun, plural unless `n` is 1: "1 grasp", "40 grasps", "2 threads".
+pub fn plural<N: std::fmt::Display + PartialEq + From<u8>>(n: N, noun: &str) -> String {
+    if n == N::from(1) { format!("1 {noun}") } else { format!("{n} {noun}s") }
+}
+
+/// A rate with three significant digits: 0.0123, 1.23, 12.3, 123.
+pub fn rate(r: f64) -> String {
+    let digits = if r > 0.0 { (2 - r.abs().log10().floor() as i32).max(0) as usize } else { 1 };
+    format!("{r:.digits$}")
+}
+
 /// A count with thin groups of thousands as the notices print it: 20 000.
 pub fn count(n: usize) -> String {
     let digits = n.to_string();
@@ -81,7 +92,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn durations_keep_three_significant_digits_and_counts_group_thousands() {
+    fn durations_and_rates_keep_three_significant_digits_counts_group_thousands_and_plurals_agree() {
         assert_eq!(seconds(0.7342), "0.734 s");
         assert_eq!(seconds(5.638), "5.64 s");
         assert_eq!(seconds(31.24), "31.2 s");
@@ -89,5 +100,13 @@ mod tests {
         assert_eq!(count(20000), "20 000");
         assert_eq!(count(999), "999");
         assert_eq!(count(1234567), "1 234 567");
+        assert_eq!(plural(1, "grasp"), "1 grasp");
+        assert_eq!(plural(0, "grasp"), "0 grasps");
+        assert_eq!(plural(2, "thread"), "2 threads");
+        assert_eq!(rate(0.01234), "0.0123");
+        assert_eq!(rate(1.234), "1.23");
+        assert_eq!(rate(12.34), "12.3");
+        assert_eq!(rate(1234.4), "1234");
+        assert_eq!(rate(0.0), "0.0");
     }
 }

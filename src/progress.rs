@@ -92,7 +92,15 @@ impl Progress {
             // Objects not yet prepared count at the mean size of those that are.
             let expected = self.grasps as f64 * self.objects as f64 / self.prepared.max(1) as f64;
             let eta = (expected - self.done as f64).max(0.0) / rate.max(1e-9);
-            eprintln!("{}/{} objects written, {} grasps simulated, {rate:.1} grasps/s, ETA {eta:.0} s", self.written, self.objects, self.done);
+            // No ETA before a grasp has given a rate.
+            let eta = if self.done > 0 { format!(", ETA {eta:.0} s") } else { String::new() };
+            eprintln!(
+                "{}/{} objects written, {} simulated, {} grasps/s{eta}",
+                self.written,
+                self.objects,
+                crate::notice::plural(self.done, "grasp"),
+                crate::notice::rate(rate)
+            );
         }
     }
 

@@ -69,6 +69,22 @@ fn lift_verdicts_keep_at_half_the_timestep() {
 }
 
 #[test]
+fn the_terminal_says_lifts_label_agreement_is_not_a_fidelity_and_acronyms_is() {
+    let Some(root) = acronym_root() else { return };
+    let h5 = root.join("grasps").join(format!("{MUG}.h5"));
+    for (protocol, warned) in [("lift", true), ("acronym", false)] {
+        let out = tempfile::tempdir().unwrap();
+        let args = ["eval", "--dataset", root.to_str().unwrap(), "--sample", "4", "--protocol", protocol, "--out", out.path().to_str().unwrap(), "--quiet"];
+        let done = mjgrasp(&[&args[..], &[h5.to_str().unwrap()]].concat());
+        assert!(done.status.success(), "{}", stderr(&done));
+        let text = String::from_utf8_lossy(&done.stdout);
+        assert!(text.contains("bal.acc."), "{text}");
+        let said = text.contains(&format!("{protocol} is not a FleX imitation, so this is not its fidelity (--protocol acronym is)"));
+        assert_eq!(said, warned, "{protocol}: {text}");
+    }
+}
+
+#[test]
 fn se3dif_protocol_runs_on_the_mug() {
     let Some((summary, records)) = run("se3dif", "30") else { return };
     assert_eq!(records.len(), 30);

@@ -255,7 +255,7 @@ impl Sink<TrialJob<'_>> for RunWriter<'_> {
                 self.progress.object_done(
                     object,
                     &done.name,
-                    &format!("{} grasps, {:.1}% success ({simulated} simulated)", tally.grasps, 100.0 * tally.success_rate),
+                    &format!("{}, {:.1}% success ({simulated} simulated)", crate::notice::plural(tally.grasps, "grasp"), 100.0 * tally.success_rate),
                 );
                 self.total.merge(&counts);
                 self.summaries.push(ObjectSummary {

@@ -177,11 +177,11 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
         Err((object, e)) => eprintln!("error: {object}: {e:#}"),
     })?;
     outln!(
-        "{} objects ({} failed) in {:.1} s on {} threads; per-object times sum to {:.1} s (speed-up {:.2}); cache {}",
-        totals.objects,
+        "{} ({} failed) in {:.1} s on {}; per-object times sum to {:.1} s (speed-up {:.2}); cache {}",
+        crate::notice::plural(totals.objects, "object"),
         totals.failed,
         totals.wall_seconds,
-        options.threads,
+        crate::notice::plural(options.threads, "thread"),
         totals.object_seconds,
         totals.object_seconds / totals.wall_seconds.max(1e-9),
         dir.display()
@@ -230,7 +230,13 @@ fn schedule(run: &Path, workers: &[usize], count: Option<usize>) -> Result<Outco
     if let Ok(text) = std::fs::read_to_string(run.join(crate::report::SUMMARY_FILE)) {
         let summary: crate::report::summary::RunSummary = serde_json::from_str(&text).context("summary.json")?;
         if let Some(t) = summary.timing {
-            outln!("measured: {} threads, wall {:.1} s, CPU {:.1} s, utilisation {:.2}", t.threads, t.wall_seconds, t.cpu_seconds, t.utilisation);
+            outln!(
+                "measured: {}, wall {:.1} s, CPU {:.1} s, utilisation {:.2}",
+                crate::notice::plural(t.threads, "thread"),
+                t.wall_seconds,
+                t.cpu_seconds,
+                t.utilisation
+            );
         }
     }
     outln!("{:>8} {:>14} {:>12} {:>16} {:>12}", "workers", "pipeline wall", "utilisation", "per-object wall", "utilisation");

@@ -50,8 +50,10 @@ pub enum Command {
     /// Decompose one mesh for a parent mjgrasp process (its isolation boundary; not for users).
     #[command(hide = true)]
     DecomposeWorker {
+        /// The request file the parent wrote: the mesh and the backend's settings.
         #[arg(long)]
         request: PathBuf,
+        /// Where to write the parts (or the backend's failure) for the parent.
         #[arg(long)]
         response: PathBuf,
     },
@@ -64,6 +66,7 @@ pub enum Command {
         /// Candidate grasps per object.
         #[arg(long, default_value_t = 40)]
         grasps: usize,
+        /// The seed of the grasp sampler (the same seed writes the same data set).
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Also label the grasps with the `lift` protocol and write three models of known quality
@@ -104,7 +107,9 @@ pub enum Command {
     /// verdicts as JSONL or CSV (docs/schema.md). Runs of different geometry or grippers are
     /// refused unless --allow-different.
     Compare {
+        /// The first run: an output folder, a records file, or verdicts as JSONL or CSV.
         a: PathBuf,
+        /// The second run, as A; differences are B − A.
         b: PathBuf,
         /// Also write the whole comparison, every disagreement included, as JSON.
         #[arg(long, value_name = "FILE")]
@@ -129,6 +134,7 @@ pub enum Command {
     },
     /// Print a protocol's parameters as JSON.
     Protocol {
+        /// The preset to print.
         #[arg(value_parser = PRESETS)]
         name: String,
     },
@@ -154,7 +160,7 @@ pub struct EvalArgs {
     /// repeatable, as the positional OBJECTS.
     #[arg(long, value_name = "FILE")]
     pub mesh: Vec<PathBuf>,
-    /// Density of objects given as a bare mesh, kg/m³ [default: ACRONYM's 150].
+    /// Density of objects given as a bare mesh, kg/m³ (ACRONYM's).
     #[arg(long, default_value_t = crate::geometry::mass::ACRONYM_DENSITY)]
     pub density: f64,
     /// Protocol preset.
@@ -169,6 +175,8 @@ pub struct EvalArgs {
     /// Worker threads (results do not depend on it).
     #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
+    /// The run's seed: which grasps --sample takes, and each grasp's perturbations (a grasp's
+    /// verdict depends on the seed, never on the threads or the order).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output folder; an unfinished run in it is resumed.
@@ -421,6 +429,7 @@ pub struct PrepareArgs {
     /// Prepare only shard i of n: the objects at positions i, i+n, … (as `eval --shard`).
     #[arg(long, value_name = "i/n", value_parser = parse_shard)]
     pub shard: Option<Shard>,
+    /// Objects decomposed at once (the parts do not depend on it).
     #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
     /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
@@ -440,6 +449,7 @@ pub struct ExportSceneArgs {
     /// [default: every grasp; each trial's commands are a CSV of about 0.2 MB].
     #[arg(long, value_name = "N")]
     pub sample: Option<usize>,
+    /// The seed that chooses the subset, as `eval --seed`.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The engine whose trials issue the commands and verdicts in the export.
@@ -466,11 +476,13 @@ pub struct SceneArgs {
     /// Row of the grasp to place the hand at.
     #[arg(long, default_value_t = 0)]
     pub grasp: usize,
+    /// Protocol preset whose scene settings (timestep, contacts, hand) the scene takes.
     #[arg(long, default_value = "lift", value_parser = PRESETS)]
     pub protocol: String,
     /// Output folder for scene.xml and the object's mesh.
     #[arg(long)]
     pub out: PathBuf,
+    /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
     #[arg(long)]
     pub cache: Option<PathBuf>,
     /// franka, robotiq-2f-85, robotiq-2f-140, or a gripper spec (JSON naming a URDF).
@@ -513,6 +525,7 @@ pub struct HullsArgs {
     /// Output folder: DIR/<object>/part_NNN.obj and DIR/<object>/hulls.json.
     #[arg(long)]
     pub out: PathBuf,
+    /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
     #[arg(long)]
     pub cache: Option<PathBuf>,
     #[command(flatten)]
@@ -603,6 +616,37 @@ mod tests {
 
     fn params(flags: &[&str]) -> Result<DecompositionParams, String> {
         Decomposition::try_parse_from(std::iter::once("mjgrasp").chain(flags.iter().copied())).unwrap().args.params()
+    }
+
+    /// Every option and argument of every command, with the command's path.
+    fn every_argument(command: &clap::Command, path: &str, found: &mut Vec<(String, clap::Arg)>) {
+        for arg in command.get_arguments() {
+            found.push((path.to_string(), arg.clone()));
+        }
+        for sub in command.get_subcommands() {
+            every_argument(sub, &format!("{path} {}", sub.get_name()), found);
+        }
+    }
+
+    #[test]
+    fn every_flag_has_a_help_line_that_does_not_repeat_its_default() {
+        use clap::CommandFactory;
+        let mut found = Vec::new();
+        every_argument(&Cli::command(), "mjgrasp", &mut found);
+        assert!(found.len() > 100, "{} arguments", found.len());
+        let mut faults = Vec::new();
+        for (path, arg) in &found {
+            let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+            if help.trim().is_empty() {
+                faults.push(format!("{path} --{}: no help line", arg.get_id()));
+            }
+            // clap prints a given default itself; the text saying it again reads it twice.
+            let long = arg.get_long_help().map(|h| h.to_string()).unwrap_or_default();
+            if !arg.get_default_values().is_empty() && (help.contains("[default:") || long.contains("[default:")) {
+                faults.push(format!("{path} --{}: its default twice", arg.get_id()));
+            }
+        }
+        assert!(faults.is_empty(), "{}", faults.join("\n"));
     }
 
     #[test]

@@ -235,6 +235,10 @@ impl ProtocolId {
 /// The preset protocols' names.
 pub const PRESETS: [&str; 5] = ["lift", "acronym", "se3dif", "full", "thesis"];
 
+/// The preset calibrated to say what ACRONYM's FleX test would: the one whose agreement with
+/// those labels is a fidelity (the others answer other questions; docs/protocol.md).
+pub const FLEX_IMITATION: &str = "acronym";
+
 impl Protocol {
     /// What the protocol is: a preset exactly as defined, or custom — a changed preset or a
     /// protocol of its own — named by its content hash, so that no record calls it a preset.

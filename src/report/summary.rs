@@ -14,7 +14,7 @@ use crate::geometry::decomposition::DecompositionParams;
 use crate::metrics::emd::{EmdParams, EmdStats};
 use crate::object::GeometryStats;
 use crate::outcome::Outcome;
-use crate::protocol::{Protocol, ProtocolId};
+use crate::protocol::{FLEX_IMITATION, Protocol, ProtocolId};
 use crate::report::agreement::{Agreement, Confusion};
 use crate::report::record::GraspRecord;
 use crate::report::stats::{LabelAgreement, Rate};
@@ -302,7 +302,9 @@ impl RunSummary {
         self.protocol_id.as_ref().map_or_else(|| format!("{} v{}", self.protocol.name, self.protocol.version), ProtocolId::label)
     }
 
-    /// A few lines for the terminal.
+    /// A few lines for the terminal. Label agreement is said to be a fidelity only for the
+    /// preset that imitates the labels' test (docs/protocol.md): `lift` scores 0.50 against FleX
+    /// by design, which a reader would otherwise take for a poor evaluator.
     pub fn human(&self) -> String {
         let mut out = String::new();
         let engine = match &self.engine {
@@ -337,6 +339,13 @@ impl RunSummary {
                 self.gripper.name
             );
         }
+        if self.total.agreement.is_some() && self.protocol.name != FLEX_IMITATION {
+            let _ = writeln!(
+                out,
+                "bal.acc. against the FleX labels: {} is not a FleX imitation, so this is not its fidelity (--protocol {FLEX_IMITATION} is)",
+                self.protocol.name
+            );
+        }
         if self.total.robustness.is_some() || self.total.force_closure.is_some() {
             out.push_str(&self.thesis_table());
         }
@@ -353,7 +362,14 @@ impl RunSummary {
             }
         }
         if let Some(t) = &self.timing {
-            let _ = writeln!(out, "wall {:.1} s · CPU {:.1} s · {} threads · utilisation {:.2}", t.wall_seconds, t.cpu_seconds, t.threads, t.utilisation);
+            let _ = writeln!(
+                out,
+                "wall {:.1} s · CPU {:.1} s · {} · utilisation {:.2}",
+                t.wall_seconds,
+                t.cpu_seconds,
+                crate::notice::plural(t.threads, "thread"),
+                t.utilisation
+            );
         }
         out
     }
