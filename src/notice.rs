@@ -2,7 +2,8 @@
 //! object's mass by winding number, its decomposition): what is being done to which object, then
 //! how long it took, so a large mesh is never half a minute of silence. `--quiet` silences them,
 //! like ripgrep's messages, through one process-wide switch: the geometry that prints them is
-//! called from every command and from Python, which need not pass it down.
+//! called from every command and from Python, which need not pass it down. Beside them, the words
+//! the terminal writes numbers in: plurals that agree, three significant digits, names cut to fit.
 
 use std::sync::RwLock;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -74,6 +75,18 @@ pub fn rate(r: f64) -> String {
     format!("{r:.digits$}")
 }
 
+/// `text` cut in the middle to at most `width` characters, an ellipsis where it was cut: both
+/// ends of ACRONYM's names tell objects apart (the class and id, the scale).
+pub fn fit(text: &str, width: usize) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    if chars.len() <= width || width < 3 {
+        return text.to_string();
+    }
+    let head = (width - 1) / 2;
+    let tail = width - 1 - head;
+    format!("{}…{}", chars[..head].iter().collect::<String>(), chars[chars.len() - tail..].iter().collect::<String>())
+}
+
 /// A count with thin groups of thousands as the notices print it: 20 000.
 pub fn count(n: usize) -> String {
     let digits = n.to_string();
@@ -108,5 +121,9 @@ mod tests {
         assert_eq!(rate(12.34), "12.3");
         assert_eq!(rate(1234.4), "1234");
         assert_eq!(rate(0.0), "0.0");
+        let name = "Scissors_f4897c9b20e811f1309c3ff4f31971fa_5.077494894864986e-10";
+        assert_eq!(fit(name, 58).chars().count(), 58);
+        assert_eq!(fit(name, 58), "Scissors_f4897c9b20e811f1309…31971fa_5.077494894864986e-10");
+        assert_eq!(fit("Mug_10f6", 58), "Mug_10f6");
     }
 }

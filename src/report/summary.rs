@@ -326,7 +326,7 @@ impl RunSummary {
             let bal = t.agreement.and_then(|a| a.balanced_accuracy).map_or("-".to_string(), |b| format!("{b:.3}"));
             let parts = geometry.map_or(String::new(), |g| g.hull_count.to_string());
             let excess = geometry.and_then(|g| g.surface_error).map_or(String::new(), |e| format!("{:.2} mm", e.excess.p95_mm));
-            format!("{:<58} {:>6} {:>7.1}% {:>9} {:>6} {:>10}\n", name, t.grasps, 100.0 * t.success_rate, bal, parts, excess)
+            format!("{:<58} {:>6} {:>7.1}% {:>9} {:>6} {:>10}\n", crate::notice::fit(name, 58), t.grasps, 100.0 * t.success_rate, bal, parts, excess)
         };
         for o in &self.objects {
             out.push_str(&line(&o.object, &o.tally, Some(&o.geometry)));
