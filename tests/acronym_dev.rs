@@ -69,12 +69,13 @@ fn lift_verdicts_keep_at_half_the_timestep() {
 }
 
 #[test]
-fn the_terminal_says_lifts_label_agreement_is_not_a_fidelity_and_acronyms_is() {
+fn the_terminal_and_the_report_say_lifts_label_agreement_is_not_a_fidelity_and_acronyms_is() {
     let Some(root) = acronym_root() else { return };
     let h5 = root.join("grasps").join(format!("{MUG}.h5"));
+    let runs = tempfile::tempdir().unwrap();
     for (protocol, warned) in [("lift", true), ("acronym", false)] {
-        let out = tempfile::tempdir().unwrap();
-        let args = ["eval", "--dataset", root.to_str().unwrap(), "--sample", "4", "--protocol", protocol, "--out", out.path().to_str().unwrap(), "--quiet"];
+        let out = runs.path().join(protocol);
+        let args = ["eval", "--dataset", root.to_str().unwrap(), "--sample", "4", "--protocol", protocol, "--out", out.to_str().unwrap(), "--quiet"];
         let done = mjgrasp(&[&args[..], &[h5.to_str().unwrap()]].concat());
         assert!(done.status.success(), "{}", stderr(&done));
         let text = String::from_utf8_lossy(&done.stdout);
@@ -82,6 +83,13 @@ fn the_terminal_says_lifts_label_agreement_is_not_a_fidelity_and_acronyms_is() {
         let said = text.contains(&format!("{protocol} is not a FleX imitation, so this is not its fidelity (--protocol acronym is)"));
         assert_eq!(said, warned, "{protocol}: {text}");
     }
+    let report = runs.path().join("report");
+    let done = mjgrasp(&["report", "--runs", runs.path().to_str().unwrap(), "--out", report.to_str().unwrap()]);
+    assert!(done.status.success(), "{}", stderr(&done));
+    let table = std::fs::read_to_string(report.join("table.md")).unwrap();
+    let row = |model: &str| table.lines().find(|l| l.starts_with(&format!("| {model} |"))).unwrap_or_else(|| panic!("{model}: {table}")).to_string();
+    assert!(row("lift").contains("(n=4, not a FleX imitation)"), "{table}");
+    assert!(row("acronym").contains("(n=4)"), "{table}");
 }
 
 #[test]

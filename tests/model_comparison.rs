@@ -64,6 +64,9 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     assert!(good_random["low"].as_f64().unwrap() > 0.0, "good beats random beyond the interval: {good_random}");
     assert!(table["caption"].as_str().unwrap().contains("protocol lift v3 · seed 0"), "{}", table["caption"]);
     assert!(printed.contains("| good | lift v3 |") && printed.contains("% ["), "{printed}");
+    // lift does not imitate a labelling test (the rows that score against labels say so:
+    // tests/acronym_dev.rs).
+    assert!([&good, &noisy, &random].iter().all(|r| r["imitates_labels"] == false), "{good}");
 
     let tex = std::fs::read_to_string(report.join("table.tex")).unwrap();
     assert!(tex.contains("\\toprule") && tex.contains("good &"), "{tex}");

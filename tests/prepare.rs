@@ -80,7 +80,7 @@ fn two_prepare_processes_racing_on_one_cache_leave_only_valid_entries() {
     let cache = dir.path().join("cache");
     // Same objects in the same order: both compute and write every entry at about the same time.
     let racers: Vec<_> = (0..2).map(|_| prepare(&dataset, &cache).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()).collect();
-    let mut computed = 0;
+    let (mut computed, mut announced) = (0, 0);
     for racer in racers {
         let out = racer.wait_with_output().unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -88,8 +88,10 @@ fn two_prepare_processes_racing_on_one_cache_leave_only_valid_entries() {
         assert!(text.contains("5 objects (0 failed)"), "{text}");
         assert!(!String::from_utf8_lossy(&out.stderr).contains("unusable cache entry"), "a racer read a torn entry");
         computed += text.matches(" computed\n").count();
+        announced += String::from_utf8_lossy(&out.stderr).matches(": decomposed into ").count();
     }
     assert_eq!(computed, 5, "each object decomposed once by the two processes together");
+    assert_eq!(announced, 5, "each decomposition announced with its time by the process that made it");
     let files = cache_files(&cache);
     assert_eq!(files.len(), 5, "one entry per demo object, no temporaries: {:?}", files.iter().map(|f| &f.0).collect::<Vec<_>>());
     for (name, entry) in &files {
@@ -100,6 +102,9 @@ fn two_prepare_processes_racing_on_one_cache_leave_only_valid_entries() {
     }
     let again = prepare(&dataset, &cache).output().unwrap();
     assert_eq!(String::from_utf8_lossy(&again.stdout).matches(" cached\n").count(), 5);
+    let quiet = prepare(&dataset, &dir.path().join("quiet-cache")).arg("--quiet").output().unwrap();
+    assert_eq!(String::from_utf8_lossy(&quiet.stdout).matches(" computed\n").count(), 5);
+    assert!(!String::from_utf8_lossy(&quiet.stderr).contains("decompos"), "--quiet: {}", String::from_utf8_lossy(&quiet.stderr));
 
     // eval finds everything in the cache and gives what a run without it gives.
     let (warm, cold) = (dir.path().join("warm"), dir.path().join("cold"));

@@ -142,6 +142,7 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
     let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
     let dir = args.cache.or_else(default_cache_dir).context("no cache folder: pass --cache DIR (or set MJGRASP_CACHE)")?;
     let threads = crate::spec::threads(Some(args.threads))?;
+    crate::notice::set_quiet(args.quiet);
     let options = PrepareOptions {
         dataset_root: root,
         objects: crate::shard::select(args.shard, &objects),

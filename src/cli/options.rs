@@ -437,6 +437,9 @@ pub struct PrepareArgs {
     pub cache: Option<PathBuf>,
     #[command(flatten)]
     pub decomposition: DecompositionArgs,
+    /// No notices of the cold stages on stderr (the table and errors still print).
+    #[arg(long)]
+    pub quiet: bool,
     /// ACRONYM files to prepare [default: all grasps/*.h5 under --dataset].
     pub objects: Vec<PathBuf>,
 }

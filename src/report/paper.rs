@@ -74,6 +74,9 @@ pub struct ModelRow {
     /// The gripper those labels were made for, when the row's gripper was forced over it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub labels_for: Option<String>,
+    /// Whether the protocol imitates the labels' test (`acronym` against FleX): only then is the
+    /// agreement a fidelity, and the tables say so where it is not.
+    pub imitates_labels: bool,
     pub robust_absolute: Option<f64>,
     pub robust_relative: Option<f64>,
     pub force_closure_absolute: Option<f64>,
@@ -156,6 +159,7 @@ impl ModelRow {
             success,
             labels: LabelAgreement::of(&confusion),
             labels_for: s.gripper.labels_for.clone(),
+            imitates_labels: s.protocol.name == crate::protocol::FLEX_IMITATION,
             robust_absolute: t.robustness.as_ref().map(|r| r.absolute),
             robust_relative: t.robustness.as_ref().map(|r| r.relative),
             force_closure_absolute: t.force_closure.as_ref().map(|f| f.absolute),
@@ -184,7 +188,8 @@ impl ModelRow {
             let balanced = l.balanced_accuracy.map_or("–".into(), |b| format!("{b:.3}"));
             let kappa = l.cohen_kappa.map_or("–".into(), |k| format!("{k:.3}"));
             let scored_against = self.labels_for.as_ref().map_or(String::new(), |g| format!(", {g}'s labels"));
-            format!("{balanced} / {kappa} (n={}{scored_against})", l.n)
+            let not_fidelity = if self.imitates_labels { "" } else { ", not a FleX imitation" };
+            format!("{balanced} / {kappa} (n={}{scored_against}{not_fidelity})", l.n)
         });
         // A row of another engine than MuJoCo says so beside its protocol.
         let protocol = if self.engine.starts_with("mujoco ") { self.protocol.clone() } else { format!("{} on {}", self.protocol, self.engine) };
