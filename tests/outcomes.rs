@@ -336,7 +336,7 @@ fn report_computes_differences_only_between_runs_of_the_same_settings() {
     let (md, _) = report("grippers", &["lift", "robotiq"], &[]);
     let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| ")).collect();
     assert!(rows[0].starts_with("| model | protocol | gripper | objects |"), "{md}");
-    assert!(rows[2].starts_with("| robotiq | lift v3 | robotiq-2f-85 v1 |") && rows[2].contains("franka's labels)"), "{md}");
+    assert!(rows[2].starts_with("| robotiq | lift v3 | robotiq-2f-85 v1 |") && rows[2].contains("(n=4, franka's labels, not a FleX imitation)"), "{md}");
     assert!(md.contains("not computed: the runs differ in gripper (franka v2, robotiq-2f-85 v1)"), "{md}");
 }
 

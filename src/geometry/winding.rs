@@ -75,7 +75,7 @@ impl WindingNumber {
     /// the tests hold [`WindingNumber::at`] to.
     #[cfg(test)]
     pub(crate) fn exact_at(&self, p: &Vector3<f64>) -> f64 {
-        self.triangles.iter().map(|t| 2.0 * exact_half_solid_angle(p, t)).sum::<f64>() / (4.0 * std::f64::consts::PI)
+        self.triangles.iter().map(|t| solid_angle_by(p, t, f64::atan2)).sum::<f64>() / (4.0 * std::f64::consts::PI)
     }
 
     /// Whether no triangle comes within `radius` of `p`: the tree's bounding spheres rule out
@@ -179,18 +179,17 @@ fn far_field(node: &Node, r: &Vector3<f64>, distance: f64) -> f64 {
 
 /// Signed solid angle of triangle `t` seen from `p` (Van Oosterom & Strackee 1983).
 fn solid_angle(p: &Vector3<f64>, t: &[Vector3<f64>; 3]) -> f64 {
+    solid_angle_by(p, t, fast_atan2)
+}
+
+/// The same with the `atan2` given: the tests' exact reference takes the standard one.
+#[inline(always)]
+fn solid_angle_by(p: &Vector3<f64>, t: &[Vector3<f64>; 3], atan2: fn(f64, f64) -> f64) -> f64 {
     let (a, b, c) = (t[0] - p, t[1] - p, t[2] - p);
     let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
     let det = a.dot(&b.cross(&c));
     let denominator = la * lb * lc + a.dot(&b) * lc + b.dot(&c) * la + c.dot(&a) * lb;
-    2.0 * fast_atan2(det, denominator)
-}
-
-#[cfg(test)]
-fn exact_half_solid_angle(p: &Vector3<f64>, t: &[Vector3<f64>; 3]) -> f64 {
-    let (a, b, c) = (t[0] - p, t[1] - p, t[2] - p);
-    let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
-    a.dot(&b.cross(&c)).atan2(la * lb * lc + a.dot(&b) * lc + b.dot(&c) * la + c.dot(&a) * lb)
+    2.0 * atan2(det, denominator)
 }
 
 /// atan2 by range reduction to [0, 1] and the odd polynomial of Abramowitz and Stegun 4.4.49

@@ -213,10 +213,10 @@ impl Judge {
         faces.iter().take(WIDEST_FACES).map(|(_, [a, b, c])| self.excess_at(&((a + b + c) / 3.0))).fold(0.0, f64::max)
     }
 
-    /// How far `p` lies outside the solid, m (0 inside). The winding number decides inside where
-    /// the mesh has one, but not for a point within [`ON_SURFACE`] of the surface: its excess is
-    /// that small whichever side it is on, and there the winding number, near ½, is costliest
-    /// (a part's samples on the faces it shares with the mesh are all such points).
+    /// How far `p` lies outside the solid, m (0 inside), inside judged as [`Judge`] says. Where the
+    /// winding number is asked, a point within [`ON_SURFACE`] of the surface is not asked: its
+    /// excess is that small whichever side it is on, and there the winding number, near ½, is
+    /// costliest.
     fn excess_at(&self, p: &Vector3<f64>) -> f64 {
         let point = PVector::new(p.x, p.y, p.z);
         let projection = self.surface.project_local_point(point, false);
