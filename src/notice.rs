@@ -56,12 +56,7 @@ impl Stage {
 
 /// A duration with three significant digits: 0.734 s, 5.64 s, 31.2 s, 312 s.
 pub fn seconds(s: f64) -> String {
-    match s {
-        s if s < 1.0 => format!("{s:.3} s"),
-        s if s < 10.0 => format!("{s:.2} s"),
-        s if s < 100.0 => format!("{s:.1} s"),
-        s => format!("{s:.0} s"),
-    }
+    format!("{} s", rate(s))
 }
 
 /// `n` and the noun, plural unless `n` is 1: "1 grasp", "40 grasps", "2 threads".
@@ -69,7 +64,7 @@ pub fn plural<N: std::fmt::Display + PartialEq + From<u8>>(n: N, noun: &str) -> 
     if n == N::from(1) { format!("1 {noun}") } else { format!("{n} {noun}s") }
 }
 
-/// A rate with three significant digits: 0.0123, 1.23, 12.3, 123.
+/// A number (a rate, a duration) with three significant digits: 0.0123, 1.23, 12.3, 123.
 pub fn rate(r: f64) -> String {
     let digits = if r > 0.0 { (2 - r.abs().log10().floor() as i32).max(0) as usize } else { 1 };
     format!("{r:.digits$}")
