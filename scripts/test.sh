@@ -11,7 +11,7 @@ source "$(dirname "$0")/env.sh"
 scripts/fetch-chromium.sh
 cargo fmt --all -- --check
 cargo clippy --release --workspace --all-targets --quiet -- -D warnings
-python3 scripts/module-graph.py > /dev/null
+python3 scripts/dev/module-graph.py > /dev/null
 cargo test --release "$@"
 wheel=$(scripts/build-wheel.sh | tail -1)
 [ -x .venv/bin/python ] || python3 -m venv .venv

@@ -1,5 +1,5 @@
 //! mjgrasp's grasp analytics against an independent numpy/scipy implementation
-//! (scripts/grasp_quality_reference.py) on 200 random contact sets.
+//! (scripts/dev/grasp_quality_reference.py) on 200 random contact sets.
 
 use mjgrasp::metrics::closure::{epsilon, hull_facets, origin_strictly_inside, resisted_count, resists};
 use mjgrasp::metrics::contact::Contact;

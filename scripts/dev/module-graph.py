@@ -10,7 +10,7 @@ import pathlib
 import re
 import sys
 
-SRC = pathlib.Path(__file__).resolve().parent.parent / "src"
+SRC = pathlib.Path(__file__).resolve().parent.parent.parent / "src"
 PATH = re.compile(r"\bcrate::([a-z_][a-z0-9_]*)")
 # `use crate::{a, b::c}` groups.
 GROUP = re.compile(r"\bcrate::\{([^;]*)\}", re.S)

@@ -7,7 +7,7 @@ columns (scipy linprog), the Ferrari-Canny epsilon (scipy ConvexHull, i.e. qhull
 given random wrenches non-negative contact forces balance (linprog). tests/grasp_quality.rs
 compares mjgrasp against it. Definitions follow docs/metrics.md.
 
-    python3 scripts/grasp_quality_reference.py [--sets 200] [--seed 1]
+    python3 scripts/dev/grasp_quality_reference.py [--sets 200] [--seed 1]
 """
 import argparse
 import json
@@ -94,7 +94,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--sets", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--out", default=str(pathlib.Path(__file__).parent.parent / "tests/fixtures/grasp_quality_scipy.json"))
+    parser.add_argument("--out", default=str(pathlib.Path(__file__).parent.parent.parent / "tests/fixtures/grasp_quality_scipy.json"))
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     cases = []
@@ -110,7 +110,7 @@ def main():
             "resisted": [bool(resists(g, np.array(w))) for w in case["wrenches"]],
         }
         cases.append(case)
-    pathlib.Path(args.out).write_text(json.dumps({"generator": "scripts/grasp_quality_reference.py", "seed": args.seed, "cases": cases}, separators=(",", ":")))
+    pathlib.Path(args.out).write_text(json.dumps({"generator": "scripts/dev/grasp_quality_reference.py", "seed": args.seed, "cases": cases}, separators=(",", ":")))
     inside = sum(c["expected"]["strictly_inside"] for c in cases)
     print(f"{len(cases)} contact sets, origin strictly inside for {inside}; wrote {args.out}")
 

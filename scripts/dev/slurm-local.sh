@@ -3,8 +3,8 @@
 # cluster would: munge, MariaDB, slurmdbd, slurmctld and slurmd from Debian's packages. Run as
 # root on a Debian machine; installs the packages when missing, writes the configuration under
 # /etc/slurm, starts the daemons, and waits until the node takes jobs. Idempotent.
-#   scripts/slurm-local.sh          # start
-#   scripts/slurm-local.sh stop     # stop every daemon it started
+#   scripts/dev/slurm-local.sh          # start
+#   scripts/dev/slurm-local.sh stop     # stop every daemon it started
 set -euo pipefail
 
 if [ "${1:-}" = stop ]; then

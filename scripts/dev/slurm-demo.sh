@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # scripts/slurm-array.sh on a real scheduler: the demo data set plus one broken object, evaluated
-# as 3 array tasks on the one-node Slurm of scripts/slurm-local.sh (started here when not up).
+# as 3 array tasks on the one-node Slurm of scripts/dev/slurm-local.sh (started here when not up).
 # Shows that the task holding the broken object fails in Slurm's accounting (sacct) while the
 # others succeed, and that merging the tasks' folders gives the unsharded run's records.
-# Usage: scripts/slurm-demo.sh [OUT_DIR]   (root, Debian; builds the release binary first)
+# Usage: scripts/dev/slurm-demo.sh [OUT_DIR]   (root, Debian; builds the release binary first)
 set -euo pipefail
-source "$(dirname "$0")/env.sh"
+source "$(dirname "$0")/../env.sh"
 out=$(realpath -m "${1:-out/slurm-demo}")
 cargo build --release --quiet
 B=target/release/mjgrasp
-scontrol ping > /dev/null 2>&1 || scripts/slurm-local.sh > /dev/null
+scontrol ping > /dev/null 2>&1 || scripts/dev/slurm-local.sh > /dev/null
 
 rm -rf "$out"
 $B demo --out "$out/dataset" --grasps 8 > /dev/null

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Replays recorded trials of a run and checks each replay ends as its record says.
 
-    scripts/replay-check.py RUN_DIR DATASET_ROOT [--count 50] [--out DIR] [--binary target/release/mjgrasp]
+    scripts/dev/replay-check.py RUN_DIR DATASET_ROOT [--count 50] [--out DIR] [--binary target/release/mjgrasp]
 
 Picks --count records spread over every failed stage and the successes (round robin over the
 stages, in record order), runs `mjgrasp replay` on each (which refuses a replay whose verdict or

@@ -4,7 +4,7 @@ labelled dataset (own empty hull cache, so decomposition times are measured), th
 pooled: parts, decomposition seconds, excess and missing p95 (mm), µs per protocol step, balanced
 accuracy against the labels; pooled and per class at the end.
 
-  scripts/geometry-sweep.py --dataset ../shared/acronym --out runs/geometry \\
+  scripts/dev/geometry-sweep.py --dataset ../shared/acronym --out runs/geometry \\
       'vhacd-192=' 'vhacd-128=--vhacd-resolution 128' 'coacd-0.05=--decomposition coacd'
 
 A setting is NAME=FLAGS (flags for `mjgrasp eval`, '' = the defaults). Runs already finished under
@@ -12,7 +12,7 @@ A setting is NAME=FLAGS (flags for `mjgrasp eval`, '' = the defaults). Runs alre
 """
 import argparse, collections, json, os, shlex, subprocess, sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def run(args, name, flags):

@@ -4,13 +4,13 @@
 of the ACRONYM sample mug (or the demo mug without the dev set); prints both medians and their
 ratio, and checks that the records are byte-identical.
 
-  .venv/bin/python scripts/python-bench.py [--grasps 200] [--runs 5] [--protocol lift] [--threads 2]
+  .venv/bin/python scripts/dev/python-bench.py [--grasps 200] [--runs 5] [--protocol lift] [--threads 2]
 """
 import argparse, os, statistics, subprocess, sys, tempfile, time
 
 import mjgrasp
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BINARY = os.path.join(ROOT, "target", "release", "mjgrasp")
 
 

@@ -3,14 +3,14 @@
 dataset (all objects together, a seeded per-object sample) and prints per-object and pooled
 balanced accuracy for each variant, so parameters are chosen on the dev objects as a whole.
 
-  scripts/calibrate.py --dataset ../shared/acronym --base acronym --sample 150 \
+  scripts/dev/calibrate.py --dataset ../shared/acronym --base acronym --sample 150 \
       'physics.cone="pyramidal"' 'grip_force=40' ...
 
 Each variant is a comma-separated list of key=JSON overrides of the base protocol ('' = base).
 """
 import argparse, json, os, subprocess, sys, tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def override(protocol, assignments):

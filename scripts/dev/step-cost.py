@@ -6,7 +6,7 @@ machine's speed by more than the difference between two geometries; run together
 within a few per cent. Prints each round's µs per step (the grasps' seconds over their steps, from
 timings.jsonl) and the ratio A/B, then the median and range of the ratios.
 
-  scripts/step-cost.py --dataset ../shared/acronym --cache C \\
+  scripts/dev/step-cost.py --dataset ../shared/acronym --cache C \\
       'cuts=' 'vhacd-192=--decomposition vhacd'
 
 A setting is NAME=FLAGS (flags for `mjgrasp eval`, '' = the defaults). Each round draws its own
@@ -16,7 +16,7 @@ same setting twice (`'a=' 'b='`) to see how much the method itself favours one s
 """
 import argparse, json, os, shlex, statistics, subprocess, sys, tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def micros_per_step(out):

@@ -8,22 +8,22 @@ per-class n, balanced accuracy against FleX's labels with a 95 % interval (from 
 of TPR and TNR, conservative), TPR and TNR with Wilson intervals, and the false positives against
 the false negatives.
 
-  scripts/calibration.py split                      # (re)writes docs/calibration-split.json
-  scripts/calibration.py run --sample 100 --out runs/cal-v4 [--protocol acronym | --protocol-file F]
-  scripts/calibration.py table runs/cal-v4 [runs/cal-v5]   # the tables of finished (or partial) runs
-  scripts/calibration.py flips runs/cal-v5 runs/cal-v5-dt    # verdicts that differ, grasp by grasp, per class
-  scripts/calibration.py paired runs/cal-v5 runs/cal-v6      # B − A with a bootstrap interval over objects
-  scripts/calibration.py geometry runs/cal-v5                # auto's choice per object, and any worse pick
-  scripts/calibration.py diagnose runs/cal-v5 [--classes Bowl,Knife,Scissors]   # where they disagree
-  scripts/calibration.py halves runs/cal-v5   # how the recorded split's parts compare with other splits
-  scripts/calibration.py vote RUN RUN RUN     # each run's agreement, and the majority verdict's
+  scripts/dev/calibration.py split                      # (re)writes docs/calibration-split.json
+  scripts/dev/calibration.py run --sample 100 --out runs/cal-v4 [--protocol acronym | --protocol-file F]
+  scripts/dev/calibration.py table runs/cal-v4 [runs/cal-v5]   # the tables of finished (or partial) runs
+  scripts/dev/calibration.py flips runs/cal-v5 runs/cal-v5-dt    # verdicts that differ, grasp by grasp, per class
+  scripts/dev/calibration.py paired runs/cal-v5 runs/cal-v6      # B − A with a bootstrap interval over objects
+  scripts/dev/calibration.py geometry runs/cal-v5                # auto's choice per object, and any worse pick
+  scripts/dev/calibration.py diagnose runs/cal-v5 [--classes Bowl,Knife,Scissors]   # where they disagree
+  scripts/dev/calibration.py halves runs/cal-v5   # how the recorded split's parts compare with other splits
+  scripts/dev/calibration.py vote RUN RUN RUN     # each run's agreement, and the majority verdict's
 
 Hours on 2 cores with the default geometry (`prepare` the sets first, into the cache the runs use).
 """
 import argparse, hashlib, json, math, os, random, subprocess, sys
 from collections import defaultdict
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SPLIT = os.path.join(ROOT, "docs", "calibration-split.json")
 SHARED = os.path.join(os.path.dirname(ROOT), "shared")
 SETS = {"dev": os.path.join(SHARED, "acronym"), "cal": os.path.join(SHARED, "acronym-cal")}
@@ -50,7 +50,7 @@ def split(seed):
     parts = {"fit": [f for f in files if mesh_of(f)[1] in fit], "validation": [f for f in files if mesh_of(f)[1] not in fit]}
     doc = {
         "about": "ACRONYM calibration set (../shared/acronym-cal) split by mesh, per class, half the meshes "
-        "(rounded up) to fitting by SHA-256 of 'seed:mesh id'; scripts/calibration.py split writes it",
+        "(rounded up) to fitting by SHA-256 of 'seed:mesh id'; scripts/dev/calibration.py split writes it",
         "seed": seed,
         **parts,
     }

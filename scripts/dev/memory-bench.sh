@@ -3,7 +3,7 @@
 # grasps each), to show that it does not grow with the run: records are written and counted as
 # they come, never kept. A close-only protocol keeps it quick; memory does not depend on the stages.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 source scripts/env.sh
 cargo build --release --quiet
 B=target/release/mjgrasp

@@ -14,7 +14,7 @@ not (the parts or the contacts missed it). Inside ACRONYM's finger only:
 the finger models differ (FleX grips with the face below our pads). In neither: nothing was
 between FleX's fingers either — the label looks wrong.
 
-  scripts/label-check.py RUN [RUN...]   (needs h5py and numpy; reads the records' objects again)
+  scripts/dev/label-check.py RUN [RUN...]   (needs h5py and numpy; reads the records' objects again)
 """
 import json, os, sys
 from collections import defaultdict
