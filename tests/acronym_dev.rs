@@ -84,12 +84,16 @@ fn the_terminal_and_the_report_say_lifts_label_agreement_is_not_a_fidelity_and_a
         assert_eq!(said, warned, "{protocol}: {text}");
     }
     let report = runs.path().join("report");
-    let done = mjgrasp(&["report", "--runs", runs.path().to_str().unwrap(), "--out", report.to_str().unwrap()]);
+    let done = mjgrasp(&["report", "--runs", runs.path().to_str().unwrap(), "--out", report.to_str().unwrap(), "--html", "--replays", "1"]);
     assert!(done.status.success(), "{}", stderr(&done));
     let table = std::fs::read_to_string(report.join("table.md")).unwrap();
     let row = |model: &str| table.lines().find(|l| l.starts_with(&format!("| {model} |"))).unwrap_or_else(|| panic!("{model}: {table}")).to_string();
     assert!(row("lift").contains("(n=4, not a FleX imitation)"), "{table}");
     assert!(row("acronym").contains("(n=4)"), "{table}");
+    // The page says it above the objects' agreement columns, naming the protocol that is not one.
+    let page = std::fs::read_to_string(report.join("report.html")).unwrap();
+    let note = page.split("id=\"agreement-note\">").nth(1).and_then(|rest| rest.split("</p>").next()).expect("the page's agreement note");
+    assert!(note.contains("lift is not a FleX imitation") && !note.contains("acronym,"), "{note}");
 }
 
 #[test]

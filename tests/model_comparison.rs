@@ -16,6 +16,8 @@ fn good_noisy_and_random_models_rank_in_that_order() {
     let dir = tempfile::tempdir().unwrap();
     let (data, runs, report) = (dir.path().join("data"), dir.path().join("runs"), dir.path().join("report"));
     let manifest = ok(&["demo", "--out", data.to_str().unwrap(), "--grasps", "40", "--models"]);
+    assert_eq!(manifest.lines().count(), 1, "--models prints its manifest alone: {manifest}");
+    assert!(data.join("mesh-only/canister.json").is_file(), "--models writes the mesh-only object too");
     ok(&[
         "eval",
         "--dataset",
@@ -77,6 +79,8 @@ fn good_noisy_and_random_models_rank_in_that_order() {
         assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000, "{plot}.png");
         let svg = std::fs::read_to_string(report.join(format!("{plot}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.contains("good"), "{plot}.svg");
+        let pdf = std::fs::read(report.join(format!("{plot}.pdf"))).unwrap();
+        assert!(pdf.starts_with(b"%PDF-") && pdf.len() > 5_000, "{plot}.pdf");
     }
 }
 

@@ -282,7 +282,7 @@ fn report(
     let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
     let data = PlotData::read(&list, &summaries, rows)?;
     let svgs = svg_plots(&data)?;
-    let plots = write_plots(&data, &svgs, out)?;
+    let plots = write_plots(&svgs, out)?;
     outln!("tables: {}/table.{{md,tex,csv,json}}", out.display());
     for p in plots {
         outln!("plot: {}", p.display());
@@ -395,6 +395,8 @@ fn replay(args: ReplayArgs, worker: &Isolation) -> Result<Outcome> {
 fn demo(out: &Path, grasps: usize, seed: u64, models: bool) -> Result<Outcome> {
     if models {
         let manifest = crate::demo::models::write_demo_models(out, grasps, seed, default_threads(), default_cache_dir())?;
+        crate::demo::write_mesh_only_object(out, grasps, seed)?;
+        // The manifest alone, so that a script can take it from stdout.
         outln!("{}", manifest.display());
         return Ok(Outcome::Complete);
     }

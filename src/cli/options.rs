@@ -70,7 +70,8 @@ pub enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Also label the grasps with the `lift` protocol and write three models of known quality
-        /// (the good grasps, noisy copies, random poses) with a manifest under OUT/models.
+        /// (the good grasps, noisy copies, random poses) with a manifest under OUT/models; prints
+        /// only the manifest's path.
         #[arg(long)]
         models: bool,
     },

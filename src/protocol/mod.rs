@@ -343,7 +343,7 @@ fn acronym() -> Protocol {
         // out at equal rates. v7: grasps leave our hand by MuJoCo's soft-friction creep, as
         // fast in a plain hold as in the shakes (traced), so with softer friction (impratio
         // 0.35) they leave in about half the time: fingers closing at 0.1 m/s, one cycle per
-        // shake, the same agreement in 0.55× the steps (docs/protocol.md).
+        // shake, the same agreement in 0.55× the steps (docs/calibration.md).
         physics: Physics {
             cone: Cone::Pyramidal,
             impratio: 0.35,
@@ -394,7 +394,7 @@ fn lift() -> Protocol {
         physics: Physics {
             impratio: 10.0,
             // At 2 ms (v2) a closed grasp on a light object could jitter until the object was
-            // thrown out: 19.8 % of v2's verdicts flip at 1 ms (docs/protocol.md, `lift` v3).
+            // thrown out: 19.8 % of v2's verdicts flip at 1 ms (docs/calibration.md, `lift` v3).
             timestep: 0.001,
             // Critical damping of the servo on a 15 g finger: 2·sqrt(kp·m).
             finger_damping: 17.0,

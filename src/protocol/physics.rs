@@ -49,7 +49,7 @@ pub struct Physics {
     #[serde(default)]
     pub object_density: Option<f64>,
     /// Iterations of MuJoCo's constraint solver per step; `None` (left out of the JSON): MuJoCo's
-    /// default, 100. A convergence check doubles it (docs/protocol.md).
+    /// default, 100. A convergence check doubles it (docs/calibration.md).
     #[serde(default, skip_serializing_if = "crate::layout::unset")]
     pub solver_iterations: Option<u32>,
     /// At most this many vertices on each convex part of the object (MuJoCo's `maxhullvert`):

@@ -206,7 +206,11 @@ const OBJECT_HEADERS: [(&str, bool); 11] = [
 ];
 
 fn objects_section(html: &mut String, runs: &[(&str, &RunSummary)]) {
-    html.push_str("<section id=\"objects\">\n<h2>Objects</h2>\n<p class=\"filter\"><input id=\"object-filter\" type=\"search\" placeholder=\"filter rows\" aria-label=\"filter rows\"> <span id=\"object-count\"></span></p>\n<table class=\"objects sortable\" id=\"object-table\">\n<thead><tr>");
+    html.push_str("<section id=\"objects\">\n<h2>Objects</h2>\n");
+    if let Some(note) = agreement_note(runs) {
+        let _ = writeln!(html, "<p class=\"note\" id=\"agreement-note\">{}</p>", escape(&note));
+    }
+    html.push_str("<p class=\"filter\"><input id=\"object-filter\" type=\"search\" placeholder=\"filter rows\" aria-label=\"filter rows\"> <span id=\"object-count\"></span></p>\n<table class=\"objects sortable\" id=\"object-table\">\n<thead><tr>");
     for (h, numeric) in OBJECT_HEADERS {
         let _ = write!(html, "<th data-numeric=\"{numeric}\">{}</th>", escape(h));
     }
@@ -226,6 +230,24 @@ fn objects_section(html: &mut String, runs: &[(&str, &RunSummary)]) {
         }
     }
     html.push_str("</tbody>\n</table>\n</section>\n");
+}
+
+/// What the agreement columns mean for runs whose protocol is not the FleX imitation: their
+/// balanced accuracy and κ against FleX's labels are no fidelity figure.
+fn agreement_note(runs: &[(&str, &RunSummary)]) -> Option<String> {
+    let mut others: Vec<&str> = runs
+        .iter()
+        .filter(|(_, s)| s.protocol.name != crate::protocol::FLEX_IMITATION && s.objects.iter().any(|o| o.tally.labels.is_some()))
+        .map(|(_, s)| s.protocol.name.as_str())
+        .collect();
+    others.dedup();
+    (!others.is_empty()).then(|| {
+        format!(
+            "bal. acc. and κ compare verdicts with the dataset's labels; {} is not a FleX imitation, so they are not its fidelity to FleX (--protocol {} is).",
+            others.join(", "),
+            crate::protocol::FLEX_IMITATION
+        )
+    })
 }
 
 fn object_row(html: &mut String, model: &str, o: &ObjectSummary) {

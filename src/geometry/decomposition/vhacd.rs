@@ -21,7 +21,7 @@ pub struct VhacdParams {
 
 impl Default for VhacdParams {
     /// Resolution 192: against FleX's labels, finer voxels scored better on the dev set as a whole
-    /// (64 → 96 → 128 → 192: 0.794, 0.799, 0.808, 0.819; docs/protocol.md), at ~6 s per object
+    /// (64 → 96 → 128 → 192: 0.794, 0.799, 0.808, 0.819; docs/calibration.md), at ~6 s per object
     /// instead of 0.6 s, once (cached). At 256 parry's V-HACD failed on one dev mug.
     fn default() -> Self {
         VhacdParams { resolution: 192, concavity: 0.01, max_hulls: 64 }

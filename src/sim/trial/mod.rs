@@ -171,6 +171,33 @@ fn fail(at: FailedAt, reason: impl Into<String>) -> Failure {
     Failure { at, reason: reason.into() }
 }
 
+/// Why closing found nothing, in words: a negative gap is the pads pressed into each other
+/// (the fingers' boxes overlap when nothing stops them), not a gap.
+fn closed_on_nothing(gap: f64) -> String {
+    let mm = gap * 1e3;
+    if mm < 0.05 {
+        let pressed = if mm < 0.0 { -mm } else { 0.0 };
+        format!("the fingers closed without touching the object (their pads pressed {pressed:.1} mm into each other)")
+    } else {
+        format!("the fingers closed to a {mm:.1} mm gap without touching the object")
+    }
+}
+
+/// How far the object moved in the hand, against the rule's limits (a rule may have no
+/// rotation limit).
+fn moved_in_hand(moved: f64, turned: f64, max_displacement: f64, max_rotation: Option<f64>) -> String {
+    let limits = match max_rotation {
+        Some(limit) => format!("limits {:.1} mm and {:.1}°", max_displacement * 1e3, limit.to_degrees()),
+        None => format!("limit {:.1} mm, no rotation limit", max_displacement * 1e3),
+    };
+    let turned = if turned.is_finite() { format!("{:.1}°", turned.to_degrees()) } else { "an unknown angle".to_string() };
+    if moved.is_finite() {
+        format!("the object moved {:.1} mm and turned {turned} in the hand ({limits})", moved * 1e3)
+    } else {
+        format!("the object's motion in the hand is unknown: no pose was recorded after closing ({limits})")
+    }
+}
+
 impl<'w, 'e> Sim<'w, 'e> {
     fn start(engine: &'e mut dyn Engine, protocol: &'w Protocol, grasp: &Pose, seed: u64) -> Self {
         engine.reset(grasp);
@@ -263,7 +290,7 @@ impl<'w, 'e> Sim<'w, 'e> {
         self.measurements.closing_rotation = Some(self.object_com_pose().rotation.angle());
         self.record_reference();
         match touching {
-            [0, 0] => Err(fail(FailedAt::NothingGrasped, format!("fingers closed to a {:.1} mm gap without touching the object", gap * 1e3))),
+            [0, 0] => Err(fail(FailedAt::NothingGrasped, closed_on_nothing(gap))),
             [0, _] | [_, 0] => Err(fail(FailedAt::Stage(id), "the object touches only one finger after closing")),
             _ => Ok(()),
         }
@@ -303,18 +330,8 @@ impl<'w, 'e> Sim<'w, 'e> {
             SuccessRule::HeldInHand { max_displacement, max_rotation } => {
                 self.check_held(at.unwrap_or(FailedAt::Final))?;
                 let (moved, turned) = self.motion_in_hand().unwrap_or((f64::INFINITY, f64::INFINITY));
-                let max_rotation = max_rotation.unwrap_or(f64::INFINITY);
-                if moved >= max_displacement || turned >= max_rotation {
-                    return Err(fail(
-                        at.unwrap_or(FailedAt::Slipped),
-                        format!(
-                            "object moved {:.1} mm and turned {:.1}° in the hand (limits {:.1} mm, {:.1}°)",
-                            moved * 1e3,
-                            turned.to_degrees(),
-                            max_displacement * 1e3,
-                            max_rotation.to_degrees()
-                        ),
-                    ));
+                if moved >= max_displacement || max_rotation.is_some_and(|limit| turned >= limit) {
+                    return Err(fail(at.unwrap_or(FailedAt::Slipped), moved_in_hand(moved, turned, max_displacement, max_rotation)));
                 }
                 Ok(())
             }
@@ -364,5 +381,25 @@ impl<'w, 'e> Sim<'w, 'e> {
             Some(id) if self.object_gone() => Err(fail(FailedAt::Stage(id), "the object left the hand")),
             _ => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_negative_gap_reads_as_pads_pressed_together() {
+        assert_eq!(closed_on_nothing(-0.0012), "the fingers closed without touching the object (their pads pressed 1.2 mm into each other)");
+        assert_eq!(closed_on_nothing(0.0), "the fingers closed without touching the object (their pads pressed 0.0 mm into each other)");
+        assert_eq!(closed_on_nothing(0.0123), "the fingers closed to a 12.3 mm gap without touching the object");
+    }
+
+    #[test]
+    fn a_rule_without_a_rotation_limit_says_so() {
+        assert_eq!(moved_in_hand(0.0234, 0.1, 0.02, None), "the object moved 23.4 mm and turned 5.7° in the hand (limit 20.0 mm, no rotation limit)");
+        assert_eq!(moved_in_hand(0.001, 0.6, 0.02, Some(0.5)), "the object moved 1.0 mm and turned 34.4° in the hand (limits 20.0 mm and 28.6°)");
+        let unknown = moved_in_hand(f64::INFINITY, f64::INFINITY, 0.02, None);
+        assert!(!unknown.contains("inf"), "{unknown}");
     }
 }
