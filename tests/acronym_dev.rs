@@ -80,6 +80,9 @@ fn the_terminal_and_the_report_say_lifts_label_agreement_is_not_a_fidelity_and_a
         assert!(done.status.success(), "{}", stderr(&done));
         let text = String::from_utf8_lossy(&done.stdout);
         assert!(text.contains("bal.acc."), "{text}");
+        // Rates with their interval, agreement with its n and chance levels.
+        assert!(text.contains("success [95 % CI]") && text.contains("% ["), "{text}");
+        assert!(text.contains("labels, n=4: bal.acc.") && text.contains("(chance 0.5)") && text.contains("κ"), "{text}");
         let said = text.contains(&format!("{protocol} is not a FleX imitation, so this is not its fidelity (--protocol acronym is)"));
         assert_eq!(said, warned, "{protocol}: {text}");
     }

@@ -299,7 +299,15 @@ impl Table {
                     a.per_object.iter().filter_map(|(object, &counts)| Some(PairedObject { a: counts, b: *b.per_object.get(object)? })).collect();
                 match bootstrap_difference(&paired, DIFFERENCE_RESAMPLES, DIFFERENCE_SEED) {
                     Some(difference) => differences.push(ModelDifference { a: a.model.clone(), b: b.model.clone(), difference }),
-                    None => unpaired.push(format!("{} − {}: {} object(s) in common, too few for an interval over objects.", a.model, b.model, paired.len())),
+                    None => unpaired.push(format!(
+                        "{} − {}: {} in common, too few for an interval over objects.",
+                        a.model,
+                        b.model,
+                        match paired.len() {
+                            0 => "no object".to_string(),
+                            n => crate::notice::plural(n, "object"),
+                        }
+                    )),
                 }
             }
         }

@@ -321,17 +321,23 @@ impl RunSummary {
             );
             return out;
         }
-        let _ = writeln!(out, "{:<58} {:>6} {:>8} {:>9} {:>6} {:>10}", "object", "grasps", "success", "bal.acc.", "parts", "excess p95");
+        // Names are cut in the middle so that a row fits a 100-column terminal.
+        const NAME: usize = 44;
+        let _ = writeln!(out, "{:<NAME$} {:>6} {:>20} {:>8} {:>5} {:>10}", "object", "grasps", "success [95 % CI]", "bal.acc.", "parts", "excess p95");
         let line = |name: &str, t: &Tally, geometry: Option<&GeometryStats>| {
+            let success = t.success.map_or("-".to_string(), |r| format!("{:.1}% [{:.1}, {:.1}]", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high));
             let bal = t.agreement.and_then(|a| a.balanced_accuracy).map_or("-".to_string(), |b| format!("{b:.3}"));
             let parts = geometry.map_or(String::new(), |g| g.hull_count.to_string());
             let excess = geometry.and_then(|g| g.surface_error).map_or(String::new(), |e| format!("{:.2} mm", e.excess.p95_mm));
-            format!("{:<58} {:>6} {:>7.1}% {:>9} {:>6} {:>10}\n", crate::notice::fit(name, 58), t.grasps, 100.0 * t.success_rate, bal, parts, excess)
+            format!("{:<NAME$} {:>6} {success:>20} {bal:>8} {parts:>5} {excess:>10}\n", crate::notice::fit(name, NAME), t.grasps)
         };
         for o in &self.objects {
             out.push_str(&line(&o.object, &o.tally, Some(&o.geometry)));
         }
         out.push_str(&line("all objects (pooled)", &self.total, None));
+        if let Some(labels) = &self.total.labels {
+            out.push_str(&labels_line(labels));
+        }
         if let (Some(made_for), Some(_)) = (&self.gripper.labels_for, &self.total.agreement) {
             let _ = writeln!(
                 out,
@@ -398,4 +404,17 @@ impl RunSummary {
         out.push_str(&row("all objects (pooled)", &self.total));
         out
     }
+}
+
+/// The pooled agreement with the labels, each figure with its n or interval and its chance level
+/// (docs/metrics.md).
+fn labels_line(labels: &LabelAgreement) -> String {
+    let figure = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+    let recall = labels.recall.map_or("-".to_string(), |r| format!("{:.1}% [{:.1}, {:.1}]", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high));
+    format!(
+        "labels, n={}: bal.acc. {} (chance 0.5) · κ {} (chance 0) · held {recall} of the good\n",
+        labels.n,
+        figure(labels.balanced_accuracy),
+        figure(labels.cohen_kappa)
+    )
 }

@@ -317,7 +317,7 @@ impl Decomposer {
             }
         };
         stage.done(&match &made {
-            Ok(parts) => format!("decomposed into {} parts", parts.hulls.hulls.len()),
+            Ok(parts) => format!("decomposed into {}", crate::notice::plural(parts.hulls.hulls.len(), "part")),
             Err(_) => "decomposition failed".to_string(),
         });
         let stored = match &made {
