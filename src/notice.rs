@@ -82,6 +82,16 @@ pub fn fit(text: &str, width: usize) -> String {
     format!("{}…{}", chars[..head].iter().collect::<String>(), chars[chars.len() - tail..].iter().collect::<String>())
 }
 
+/// A duration to come, rounded as a reader wants it: "45 s", "12 min 5 s", "1 h 15 min".
+pub fn eta(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {} s", s / 60, s % 60),
+        _ => format!("{} h {} min", s / 3600, s / 60 % 60),
+    }
+}
+
 /// A count with thin groups of thousands as the notices print it: 20 000.
 pub fn count(n: usize) -> String {
     let digits = n.to_string();
@@ -120,5 +130,13 @@ mod tests {
         assert_eq!(fit(name, 58).chars().count(), 58);
         assert_eq!(fit(name, 58), "Scissors_f4897c9b20e811f1309…31971fa_5.077494894864986e-10");
         assert_eq!(fit("Mug_10f6", 58), "Mug_10f6");
+    }
+
+    #[test]
+    fn an_eta_reads_in_the_largest_units_that_matter() {
+        assert_eq!(eta(44.6), "45 s");
+        assert_eq!(eta(725.0), "12 min 5 s");
+        assert_eq!(eta(4512.0), "1 h 15 min");
+        assert_eq!(eta(-3.0), "0 s");
     }
 }

@@ -92,7 +92,8 @@ impl Progress {
         bar.set_length(total as u64);
         bar.set_position(self.done as u64);
         let about = if exact { "" } else { "≈" };
-        let speed = self.rate_and_eta().map_or(String::new(), |(rate, eta)| format!(" · {} grasps/s · ETA {eta:.0} s", crate::notice::rate(rate)));
+        let speed =
+            self.rate_and_eta().map_or(String::new(), |(rate, eta)| format!(" · {} grasps/s · ETA {}", crate::notice::rate(rate), crate::notice::eta(eta)));
         bar.set_message(format!("{}/{about}{} grasps{speed}", crate::notice::count(self.done), crate::notice::count(total)));
     }
 
@@ -114,11 +115,12 @@ impl Progress {
             self.last_log = Instant::now();
             let (rate, eta) = self.rate_and_eta().expect("a grasp is done");
             eprintln!(
-                "{}/{} objects written, {} simulated, {} grasps/s, ETA {eta:.0} s",
+                "{}/{} objects written, {} simulated, {} grasps/s, ETA {}",
                 self.written,
                 self.objects,
                 crate::notice::plural(self.done, "grasp"),
-                crate::notice::rate(rate)
+                crate::notice::rate(rate),
+                crate::notice::eta(eta)
             );
         }
     }

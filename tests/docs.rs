@@ -70,7 +70,7 @@ fn shell_blocks(markdown: &str) -> Vec<ShellBlock> {
     let mut lines = markdown.lines().enumerate().peekable();
     let mut previous = "";
     while let Some((k, line)) = lines.next() {
-        if line.trim() == "```sh" {
+        if ["```sh", "```bash", "```shell"].contains(&line.trim()) {
             let mut block = ShellBlock { first_line: k + 2, lines: Vec::new(), run: previous.trim() == "<!-- readme-test: run -->" };
             for (_, inner) in lines.by_ref() {
                 if inner.trim() == "```" {
@@ -109,7 +109,8 @@ fn commands(block: &ShellBlock) -> Vec<(usize, String)> {
 fn words(line: &str) -> Option<Vec<String>> {
     let mut words = Vec::new();
     for word in shlex::split(without_comment(line))? {
-        if ["|", "||", "&&", ";", "&"].contains(&word.as_str()) || word.contains('>') {
+        let redirection = word.trim_start_matches(|c: char| c.is_ascii_digit()).starts_with(['>', '<']);
+        if ["|", "||", "&&", ";", "&"].contains(&word.as_str()) || redirection {
             break;
         }
         words.push(word);
@@ -133,13 +134,36 @@ fn without_comment(line: &str) -> &str {
     line
 }
 
+/// Where a shell line runs mjgrasp: at its start, after `&&`, `||`, `;`, `|`, `$(`, `time` or
+/// `NAME=value` prefixes.
+fn invocations(line: &str) -> Vec<&str> {
+    let mut found = Vec::new();
+    let mut at = 0;
+    while let Some(k) = line[at..].find("mjgrasp ") {
+        let start = at + k;
+        let before = line[..start].trim_end();
+        let word_before = before.rsplit(char::is_whitespace).next().unwrap_or("");
+        let leads = before.is_empty()
+            || ["&&", "||", ";", "|", "$(", "time"].iter().any(|s| before.ends_with(s))
+            || (word_before.contains('=') && !word_before.starts_with('-'));
+        if leads {
+            // A command substitution ends at its parenthesis.
+            let end = if before.ends_with("$(") { line[start..].find(')').map_or(line.len(), |e| start + e) } else { line.len() };
+            found.push(&line[start..end]);
+        }
+        at = start + "mjgrasp ".len();
+    }
+    found
+}
+
 /// `NAME=value` assignments of a file's shell blocks, to substitute in its commands.
 fn variables(blocks: &[ShellBlock]) -> BTreeMap<String, String> {
     let mut found = BTreeMap::new();
     for block in blocks {
         for (_, command) in commands(block) {
             let Some((name, value)) = command.trim().split_once('=') else { continue };
-            if !name.is_empty() && name.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_') {
+            // A value from a command's output (`$(…)`) cannot be known here: its uses stay unpasteable.
+            if !name.is_empty() && name.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_') && !value.trim_start().starts_with("$(") {
                 found.insert(name.to_string(), words(value).and_then(|w| w.into_iter().next()).unwrap_or_default());
             }
         }
@@ -148,14 +172,26 @@ fn variables(blocks: &[ShellBlock]) -> BTreeMap<String, String> {
 }
 
 fn substitute(command: &str, variables: &BTreeMap<String, String>) -> String {
-    let mut command = command.to_string();
-    // Longest names first, so that $MUG_H5 is not read as $MUG followed by _H5.
-    let mut names: Vec<&String> = variables.keys().collect();
-    names.sort_by_key(|n| std::cmp::Reverse(n.len()));
-    for name in names {
-        command = command.replace(&format!("${{{name}}}"), &variables[name]).replace(&format!("${name}"), &variables[name]);
+    let mut out = String::new();
+    let mut rest = command;
+    while let Some(k) = rest.find('$') {
+        out.push_str(&rest[..k]);
+        let after = &rest[k + 1..];
+        let (name, used) = match after.strip_prefix('{').and_then(|a| a.split_once('}')) {
+            Some((name, _)) => (name, name.len() + 2),
+            None => {
+                let end = after.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(after.len());
+                (&after[..end], end)
+            }
+        };
+        match variables.get(name) {
+            Some(value) => out.push_str(value),
+            // Left as it is, so that the command is seen not to be pasteable.
+            None => out.push_str(&rest[k..k + 1 + used]),
+        }
+        rest = &after[used..];
     }
-    command
+    out + rest
 }
 
 fn documents() -> Vec<PathBuf> {
@@ -178,24 +214,22 @@ fn every_documented_command_parses() {
         let name = path.strip_prefix(repo()).unwrap().display().to_string();
         for block in &blocks {
             for (line, command) in commands(block) {
-                let command = substitute(&command, &variables);
-                let start = command.trim_start();
-                if !start.starts_with("mjgrasp ") {
-                    continue;
-                }
-                checked += 1;
-                if command.contains('…') || command.contains('$') || command.contains('<') {
-                    faults.push(format!("{name}:{line}: not pasteable as is (a placeholder or an undefined variable): {start}"));
-                    continue;
-                }
-                let Some(words) = words(start) else {
-                    faults.push(format!("{name}:{line}: unbalanced quotes: {start}"));
-                    continue;
-                };
-                match Cli::try_parse_from(&words) {
-                    Ok(_) => {}
-                    Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {}
-                    Err(e) => faults.push(format!("{name}:{line}: {start}\n    {}", e.to_string().lines().next().unwrap_or_default())),
+                let command = substitute(without_comment(&command), &variables);
+                for start in invocations(&command) {
+                    checked += 1;
+                    let Some(words) = words(start) else {
+                        faults.push(format!("{name}:{line}: unbalanced quotes: {start}"));
+                        continue;
+                    };
+                    if words.iter().any(|w| w.contains('…') || w.contains('$') || w.starts_with('<') && w.ends_with('>')) {
+                        faults.push(format!("{name}:{line}: not pasteable as is (a placeholder or an undefined variable): {start}"));
+                        continue;
+                    }
+                    match Cli::try_parse_from(&words) {
+                        Ok(_) => {}
+                        Err(e) if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) => {}
+                        Err(e) => faults.push(format!("{name}:{line}: {start}\n    {}", e.to_string().lines().next().unwrap_or_default())),
+                    }
                 }
             }
         }
@@ -261,4 +295,34 @@ fn shell_words_stop_at_comments_and_pipes() {
     let vars = variables(std::slice::from_ref(&block));
     assert_eq!(commands(&block)[1], (4, "mjgrasp scene $M   --out s".to_string()));
     assert_eq!(substitute(&commands(&block)[1].1, &vars), "mjgrasp scene x.h5   --out s");
+    // $MS is not $M followed by S.
+    assert_eq!(substitute("mjgrasp scene $MS ${M}", &vars), "mjgrasp scene $MS x.h5");
+    assert_eq!(words("mjgrasp eval --note 'a>b' 2> log").unwrap(), ["mjgrasp", "eval", "--note", "a>b"]);
+    assert_eq!(invocations("M=$(mjgrasp demo --out d) && time mjgrasp eval --out r"), ["mjgrasp demo --out d", "mjgrasp eval --out r"]);
+    assert_eq!(invocations("python -m mjgrasp eval"), Vec::<&str>::new());
+}
+
+#[test]
+fn the_versions_the_docs_print_are_this_one() {
+    let version = env!("CARGO_PKG_VERSION");
+    let mut stale = Vec::new();
+    for path in documents() {
+        let name = path.strip_prefix(repo()).unwrap().display().to_string();
+        for (k, line) in std::fs::read_to_string(&path).unwrap().lines().enumerate() {
+            // What `mjgrasp --version` and the summary print, and the wheel's file name.
+            for (prefix, suffix) in [("mjgrasp ", " (MuJoCo"), ("mjgrasp ", " · MuJoCo"), ("mjgrasp-", "-cp3")] {
+                for (at, _) in line.match_indices(prefix) {
+                    let rest = &line[at + prefix.len()..];
+                    if let Some(end) = rest.find(suffix)
+                        && rest[..end].split('.').count() == 3
+                        && rest[..end].split('.').all(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_digit()))
+                        && rest[..end] != *version
+                    {
+                        stale.push(format!("{name}:{}: {} (this is {version})", k + 1, &rest[..end]));
+                    }
+                }
+            }
+        }
+    }
+    assert!(stale.is_empty(), "versions that are not this one:\n{}", stale.join("\n"));
 }

@@ -70,8 +70,8 @@ pub enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Also label the grasps with the `lift` protocol and write three models of known quality
-        /// (the good grasps, noisy copies, random poses) with a manifest under OUT/models; prints
-        /// only the manifest's path.
+        /// (the good grasps, noisy copies, random poses) with a manifest under OUT/models, beside the
+        /// mesh-only object; prints only the manifest's path.
         #[arg(long)]
         models: bool,
     },
@@ -84,7 +84,7 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Paper tables (Markdown, LaTeX, CSV, JSON) and plots (PNG, SVG) comparing models' runs.
+    /// Paper tables (Markdown, LaTeX, CSV, JSON) and plots (SVG, PNG, PDF) comparing models' runs.
     Report {
         /// Model runs: `name=folder`, or folders named after their model.
         models: Vec<String>,

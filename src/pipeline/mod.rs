@@ -46,7 +46,8 @@ pub trait Sink<J: Job> {
     fn item(&mut self, object: usize, item: usize, output: J::Output) -> Result<()>;
     /// `Err`: the preparation failed, or item k panicked (after the outputs of items 0..k).
     fn object(&mut self, object: usize, result: Result<J::Info>) -> Result<()>;
-    /// An object is prepared with `items` items (in any order): for progress.
+    /// An object is prepared with `items` items (in any order; a failed preparation has none): for
+    /// progress, whose total is known once every object has been prepared or has failed.
     fn object_prepared(&mut self, _items: usize) {}
     /// An item finished (in any order): for progress.
     fn item_finished(&mut self) {}
@@ -114,7 +115,7 @@ pub fn run<J: Job>(job: &J, objects: usize, workers: usize, sink: &mut impl Sink
                 match &message {
                     Message::Prepared { items, .. } => sink.object_prepared(*items),
                     Message::Item { .. } | Message::ItemFailed { .. } => sink.item_finished(),
-                    Message::PrepareFailed { .. } => {}
+                    Message::PrepareFailed { .. } => sink.object_prepared(0),
                 }
                 order.receive(message);
                 outcome = order.deliver(sink, &pool);

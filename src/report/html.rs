@@ -240,6 +240,7 @@ fn agreement_note(runs: &[(&str, &RunSummary)]) -> Option<String> {
         .filter(|(_, s)| s.protocol.name != crate::protocol::FLEX_IMITATION && s.objects.iter().any(|o| o.tally.labels.is_some()))
         .map(|(_, s)| s.protocol.name.as_str())
         .collect();
+    others.sort();
     others.dedup();
     (!others.is_empty()).then(|| {
         format!(

@@ -410,11 +410,6 @@ impl RunSummary {
 /// (docs/metrics.md).
 fn labels_line(labels: &LabelAgreement) -> String {
     let figure = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
-    let recall = labels.recall.map_or("-".to_string(), |r| format!("{:.1}% [{:.1}, {:.1}]", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high));
-    format!(
-        "labels, n={}: bal.acc. {} (chance 0.5) · κ {} (chance 0) · held {recall} of the good\n",
-        labels.n,
-        figure(labels.balanced_accuracy),
-        figure(labels.cohen_kappa)
-    )
+    let recall = labels.recall.map_or(String::new(), |r| format!(" · held {:.1}% [{:.1}, {:.1}] of the good", 100.0 * r.rate, 100.0 * r.low, 100.0 * r.high));
+    format!("labels, n={}: bal.acc. {} (chance 0.5) · κ {} (chance 0){recall}\n", labels.n, figure(labels.balanced_accuracy), figure(labels.cohen_kappa))
 }

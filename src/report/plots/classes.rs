@@ -1,5 +1,6 @@
 //! The success rate per object class: a bar per model in each class, its Wilson 95 % interval,
-//! its n above it (upright where it is wider than the bar).
+//! its n above it (upright where it is wider than the bar, left to the table where even that does
+//! not fit).
 
 use anyhow::Result;
 use plotters::prelude::*;
@@ -25,44 +26,36 @@ pub fn draw(data: &PlotData, root: &Area<'_>) -> Result<bool> {
     }
     let drawn: Vec<usize> = (0..data.models.len()).filter(|&m| !data.success_by_class[m].is_empty()).collect();
     let keys: Vec<Key> = drawn.iter().map(|&m| Key { label: data.models[m].clone(), colour: palette::model(m), mark: Mark::Square }).collect();
-    let area = figure::frame(root, "Success per class (Wilson 95 %, n above bars)", &keys)?;
-
+    // Each bar's n lies above it where it fits the bar, upright where it fits only its slot,
+    // and is left to the table where bars are narrower than a line of text.
     let slot = GROUP / data.models.len() as f64;
-    let (width_px, height_px) = area.dim_in_pixel();
-    let bar_px = (width_px as f64 - pt(Y_LABELS_PT + 9.0) as f64) / classes.len() as f64 * slot * BAR;
+    let width_px = root.dim_in_pixel().0 as f64 - pt(Y_LABELS_PT + 9.0) as f64;
+    let (slot_px, bar_px) = (width_px / classes.len() as f64 * slot, width_px / classes.len() as f64 * slot * BAR);
     let small = figure::font(figure::SMALL_PT);
     let mut widest = 0;
     for rate in data.success_by_class.iter().flat_map(|m| m.values()) {
-        widest = widest.max(area.estimate_text_size(&rate.n.to_string(), &small).map_err(err)?.0 as i32);
+        widest = widest.max(root.estimate_text_size(&rate.n.to_string(), &small).map_err(err)?.0 as i32);
     }
-    let upright = widest as f64 > bar_px;
-    let label_px = if upright { widest } else { pt(figure::SMALL_PT * 1.2) } + pt(N_GAP_PT);
+    let line_px = pt(figure::SMALL_PT * 1.2);
+    let n_labels = match (widest as f64 <= bar_px, line_px as f64 <= 0.95 * slot_px) {
+        (true, _) => Some(small.pos(Pos::new(HPos::Center, VPos::Bottom))),
+        (false, true) => Some(small.transform(FontTransform::Rotate270).pos(Pos::new(HPos::Left, VPos::Center))),
+        (false, false) => None,
+    };
+    let title = if n_labels.is_some() { "Success per class (Wilson 95 %, n above bars)" } else { "Success per class (Wilson 95 %; n in the table)" };
+    let area = figure::frame(root, title, &keys)?;
+    let label_px = match (&n_labels, widest as f64 <= bar_px) {
+        (None, _) => 0,
+        (Some(_), true) => line_px + pt(N_GAP_PT),
+        (Some(_), false) => widest + pt(N_GAP_PT),
+    };
     // The axis goes on above 100 % by what the tallest n needs over a full bar.
-    let plot_px = height_px as f64 - pt(figure::X_LABELS_PT + 2.0 + 3.0) as f64;
+    let plot_px = area.dim_in_pixel().1 as f64 - pt(figure::X_LABELS_PT + 2.0 + 3.0) as f64;
     let top = 100.0 * plot_px / (plot_px - label_px as f64 - pt(1.0) as f64);
 
     let mut chart = figure::chart(&area, figure::categories(classes.len()), 0.0..top, (figure::X_LABELS_PT, Y_LABELS_PT))?;
-    let (labels, grid, axis) = figure::mesh_style();
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(classes.len())
-        .x_label_formatter(&|x| figure::category(&classes, *x))
-        .y_labels(6)
-        .y_label_formatter(&|v| if *v <= 100.0 + 1e-9 { format!("{v:.0}") } else { String::new() })
-        .y_desc("success (%)")
-        .label_style(labels.clone())
-        .axis_desc_style(labels)
-        .bold_line_style(grid)
-        .light_line_style(TRANSPARENT)
-        .axis_style(axis)
-        .draw()
-        .map_err(err)?;
-    let n_style = if upright {
-        small.transform(FontTransform::Rotate270).pos(Pos::new(HPos::Left, VPos::Center))
-    } else {
-        small.pos(Pos::new(HPos::Center, VPos::Bottom))
-    };
+    // Above 100 % the axis only makes room for the n labels: no tick there.
+    figure::draw_category_mesh(&mut chart, &classes, "success (%)", Some(&|v| if *v <= 100.0 + 1e-9 { format!("{v:.0}") } else { String::new() }))?;
     for &m in &drawn {
         let left = |c: usize| c as f64 - GROUP / 2.0 + m as f64 * slot + slot * (1.0 - BAR) / 2.0;
         let middle = |c: usize| left(c) + slot * BAR / 2.0;
@@ -77,11 +70,13 @@ pub fn draw(data: &PlotData, root: &Area<'_>) -> Result<bool> {
         chart
             .draw_series(rates.iter().map(|(c, r)| ErrorBar::new_vertical(middle(*c), 100.0 * r.low, 100.0 * r.rate, 100.0 * r.high, whisker, cap)))
             .map_err(err)?;
-        chart
-            .draw_series(
-                rates.iter().map(|(c, r)| EmptyElement::at((middle(*c), 100.0 * r.high)) + Text::new(r.n.to_string(), (0, -pt(N_GAP_PT)), n_style.clone())),
-            )
-            .map_err(err)?;
+        if let Some(style) = &n_labels {
+            chart
+                .draw_series(
+                    rates.iter().map(|(c, r)| EmptyElement::at((middle(*c), 100.0 * r.high)) + Text::new(r.n.to_string(), (0, -pt(N_GAP_PT)), style.clone())),
+                )
+                .map_err(err)?;
+        }
     }
     Ok(true)
 }

@@ -20,21 +20,7 @@ pub fn draw(data: &PlotData, root: &Area<'_>) -> Result<bool> {
     let top = values.iter().cloned().fold(0.0, f64::max) * 1.1;
     let n = data.models.len();
     let mut chart = figure::chart(&area, figure::categories(n), 0.0..top, (figure::X_LABELS_PT, 26.0))?;
-    let (labels, grid, axis) = figure::mesh_style();
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(n)
-        .x_label_formatter(&|x| figure::category(&data.models, *x))
-        .y_labels(6)
-        .y_desc("EMD")
-        .label_style(labels.clone())
-        .axis_desc_style(labels)
-        .bold_line_style(grid)
-        .light_line_style(TRANSPARENT)
-        .axis_style(axis)
-        .draw()
-        .map_err(err)?;
+    figure::draw_category_mesh(&mut chart, &data.models, "EMD", None)?;
     for &m in &drawn {
         let objects = &data.emd[m];
         let spread = |k: usize| m as f64 + 0.3 * ((k as f64 + 0.5) / objects.len() as f64 - 0.5);

@@ -2,8 +2,10 @@
 //! legend strip above the data.
 
 use anyhow::{Result, anyhow};
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::AsRangedCoord;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -175,7 +177,54 @@ pub fn category<S: ToString>(names: &[S], x: f64) -> String {
     }
 }
 
-/// Axis lines and tick labels at the label size, with faint horizontal grid lines only.
-pub fn mesh_style() -> (TextStyle<'static>, ShapeStyle, ShapeStyle) {
-    (font(LABEL_PT), RGBColor(0xDD, 0xDD, 0xDD).stroke_width(upt(0.4)), BLACK.stroke_width(upt(0.6)))
+/// Draws a chart's axes in the figures' one look: tick labels and axis titles at the label size,
+/// faint horizontal grid lines only, after what the plot set on `mesh` (its labels, titles).
+pub fn draw_mesh<X, Y>(mesh: &mut MeshStyle<'_, '_, X, Y, SVGBackend<'_>>) -> Result<()>
+where
+    X: Ranged + ValueFormatter<<X as Ranged>::ValueType>,
+    Y: Ranged + ValueFormatter<<Y as Ranged>::ValueType>,
+{
+    let labels = font(LABEL_PT);
+    mesh.label_style(labels.clone())
+        .axis_desc_style(labels)
+        .bold_line_style(RGBColor(0xDD, 0xDD, 0xDD).stroke_width(upt(0.4)))
+        .light_line_style(TRANSPARENT)
+        .axis_style(BLACK.stroke_width(upt(0.6)))
+        .draw()
+        .map_err(err)
+}
+
+/// Draws the axes of a chart over categories (`names` at 0, 1, …, n − 1; see [`categories`]) and
+/// a linear y axis titled `y_desc`, its labels written by `y_label` (plotters' own without).
+pub fn draw_category_mesh<S: ToString>(
+    chart: &mut Chart<'_, '_, RangedCoordf64, RangedCoordf64>,
+    names: &[S],
+    y_desc: &str,
+    y_label: Option<&dyn Fn(&f64) -> String>,
+) -> Result<()> {
+    let area = chart.plotting_area();
+    // A slot less a gap between neighbours' names.
+    let width = 0.9 * area.dim_in_pixel().0 as f64 / names.len().max(1) as f64;
+    let names: Vec<String> = names.iter().map(|n| fit_width(area, &n.to_string(), width)).collect::<Result<_>>()?;
+    let x_label = |x: &f64| category(&names, *x);
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_x_mesh().x_labels(names.len()).x_label_formatter(&x_label).y_labels(6).y_desc(y_desc);
+    if let Some(y_label) = y_label {
+        mesh.y_label_formatter(y_label);
+    }
+    draw_mesh(&mut mesh)
+}
+
+/// A category's name cut in the middle until it measures at most `width` backend units at the
+/// label size, so that neighbours' names never run into each other (three characters at least).
+fn fit_width<C: plotters::coord::CoordTranslate>(area: &DrawingArea<SVGBackend<'_>, C>, name: &str, width: f64) -> Result<String> {
+    let font = font(LABEL_PT);
+    let mut chars = name.chars().count();
+    loop {
+        let cut = crate::notice::fit(name, chars);
+        if chars <= 3 || area.estimate_text_size(&cut, &font).map_err(err)?.0 as f64 <= width {
+            return Ok(cut);
+        }
+        chars -= 1;
+    }
 }

@@ -33,7 +33,7 @@ pub struct PlotData {
     pub success_by_class: Vec<BTreeMap<String, Rate>>,
     /// Per model: (object, EMD mean, dataset-baseline mean).
     pub emd: Vec<Vec<(String, f64, f64)>>,
-    /// Per model: (σ_min, wrench-space volume) of its successful grasps with both > 0.
+    /// Per model: (σ_min, wrench-space volume) of its successful grasps with both finite and > 0.
     pub sigma: Vec<Vec<(f64, f64)>>,
     /// Per model: its grasps, and its failed ones by stage.
     pub stages: Vec<(u64, BTreeMap<String, u64>)>,
@@ -47,12 +47,21 @@ impl PlotData {
         let mut stages = Vec::new();
         for (run, summary) in runs.iter().zip(summaries) {
             stages.push((summary.total.grasps, summary.total.failed_stages.clone()));
-            emd.push(summary.objects.iter().filter_map(|o| o.emd.as_ref().map(|e| (o.object.clone(), e.to_dataset.mean, e.dataset_baseline.mean))).collect());
+            let finite = |e: &&crate::report::summary::EmdReport| e.to_dataset.mean.is_finite() && e.dataset_baseline.mean.is_finite();
+            emd.push(
+                summary
+                    .objects
+                    .iter()
+                    .filter_map(|o| o.emd.as_ref().filter(|e| finite(e)).map(|e| (o.object.clone(), e.to_dataset.mean, e.dataset_baseline.mean)))
+                    .collect(),
+            );
             let mut points = Vec::new();
             crate::report::jsonl::for_each_record(&run.dir.join(crate::report::RESULTS_FILE), |r, _| {
                 if let (true, Some(q)) = (r.success, &r.quality)
                     && q.sigma_min > 0.0
                     && q.wrench_space_volume > 0.0
+                    && q.sigma_min.is_finite()
+                    && q.wrench_space_volume.is_finite()
                 {
                     points.push((q.sigma_min, q.wrench_space_volume));
                 }

@@ -26,27 +26,13 @@ pub fn draw(data: &PlotData, root: &Area<'_>) -> Result<bool> {
     let n = data.models.len();
     let largest = (0..n).map(|m| stages.iter().map(|s| share(m, s)).sum::<f64>()).fold(0.0, f64::max);
     // Whole tens, at least one: a run that failed 3 % of its grasps is not drawn on 0–100.
-    let top = ((largest / 10.0).ceil() * 10.0).clamp(10.0, 100.0);
+    // (less a hair: a sum of shares such as 20.000000000000004 is 20 %)
+    let top = ((largest / 10.0 - 1e-9).ceil() * 10.0).clamp(10.0, 100.0);
 
     let keys: Vec<Key> = stages.iter().map(|s| Key { label: s.to_string(), colour: palette::stage(s), mark: Mark::Square }).collect();
     let area = figure::frame(root, "Failures by stage (% of each model's grasps)", &keys)?;
     let mut chart = figure::chart(&area, figure::categories(n), 0.0..top, (figure::X_LABELS_PT, 24.0))?;
-    let (labels, grid, axis) = figure::mesh_style();
-    chart
-        .configure_mesh()
-        .disable_x_mesh()
-        .x_labels(n)
-        .x_label_formatter(&|x| figure::category(&data.models, *x))
-        .y_labels(6)
-        .y_label_formatter(&|v| format!("{v:.0}"))
-        .y_desc("failed (%)")
-        .label_style(labels.clone())
-        .axis_desc_style(labels)
-        .bold_line_style(grid)
-        .light_line_style(TRANSPARENT)
-        .axis_style(axis)
-        .draw()
-        .map_err(err)?;
+    figure::draw_category_mesh(&mut chart, &data.models, "failed (%)", Some(&|v| format!("{v:.0}")))?;
     let mut bottom = vec![0.0; n];
     for stage in &stages {
         let colour = palette::stage(stage);

@@ -36,6 +36,21 @@ fn data() -> PlotData {
     }
 }
 
+/// Six models with long names over ten classes: bars narrower than a line of text, names wider
+/// than their slot.
+fn crowded() -> PlotData {
+    let classes = ["Bottle", "Bowl", "Box", "Cylinder", "Mug", "Scissors", "ScrewDriver", "WineGlass", "Knife", "Pan"];
+    let models: Vec<String> = (0..6).map(|m| format!("graspldm-vae-ablation-{m}")).collect();
+    let shares = |m: usize| classes.iter().enumerate().map(|(k, c)| (*c, ((m * 7 + k * 3) % 11) as f64 / 10.0)).collect::<Vec<_>>();
+    PlotData {
+        success_by_class: (0..6).map(|m| rates(2000, &shares(m))).collect(),
+        emd: (0..6).map(|m| vec![("a".into(), 0.3 + 0.05 * m as f64, 0.3)]).collect(),
+        sigma: (0..6).map(|m| vec![(0.01 * (m + 1) as f64, 1e3 * (m + 1) as f64)]).collect(),
+        stages: (0..6).map(|m| (100, failures(&[("nothing_grasped", 10 + m as u64), ("hold_after_gravity", 3), ("shake_approach", 2)]))).collect(),
+        models,
+    }
+}
+
 struct Drawn {
     texts: Vec<(String, f32, Rect)>,
     /// Filled rectangles in a palette colour: bars, stack segments, legend swatches.
@@ -67,7 +82,9 @@ fn collect(group: &usvg::Group, found: &mut Drawn) {
                 let colour = (c.red, c.green, c.blue);
                 let in_palette = (0..6).any(|m| palette::model(m) == RGBColor(c.red, c.green, c.blue))
                     || palette::known_stages().iter().any(|s| palette::stage(s) == RGBColor(c.red, c.green, c.blue));
-                if in_palette && path.stroke().is_none() {
+                // Rectangles only (a rect is a move and three or four lines): the dots of the
+                // scatter plots may overlap each other.
+                if in_palette && path.stroke().is_none() && path.data().points().len() <= 5 {
                     found.boxes.push((colour, path.abs_bounding_box()));
                 }
             }
@@ -118,8 +135,10 @@ fn layout_faults(name: &str, d: &Drawn) -> Vec<String> {
 fn every_plot_is_a_column_wide_with_legible_text_that_covers_no_data() {
     let plots = svg_plots(&data()).unwrap();
     assert_eq!(plots.iter().map(|p| p.name).collect::<Vec<_>>(), ["emd", "sigma", "success_by_class", "failure_stages"]);
+    let crowded = svg_plots(&crowded()).unwrap();
+    assert!(crowded.iter().any(|p| p.svg.contains("n in the table")), "bars too narrow for their n leave it to the table");
     let mut faults = Vec::new();
-    for plot in &plots {
+    for plot in plots.iter().chain(&crowded) {
         let d = drawn(&plot.svg);
         // 3.5 in at CSS's 96 px per inch.
         assert!((d.size.width() - 336.0).abs() < 0.5, "{}: {} px wide", plot.name, d.size.width());
@@ -134,6 +153,7 @@ fn each_bar_has_its_n_above_it() {
     let plots = svg_plots(&data()).unwrap();
     let d = drawn(&plots.iter().find(|p| p.name == "success_by_class").unwrap().svg);
     let bars: Vec<&Rect> = d.boxes.iter().filter(|(c, _)| (0..3).any(|m| palette::model(m) == RGBColor(c.0, c.1, c.2))).map(|(_, r)| r).collect();
+    let mut zero_bars = 0;
     for n in ["2000", "20", "100"] {
         // The n labels are the smallest text; the axis's "20" is larger.
         let labels: Vec<&Rect> = d.texts.iter().filter(|(t, size, _)| t == n && *size < figure::LABEL_PT as f32 - 0.5).map(|(_, _, r)| r).collect();
@@ -146,11 +166,19 @@ fn each_bar_has_its_n_above_it() {
                 .iter()
                 .filter(|b| b.left() <= centre && centre <= b.right() && b.bottom() > label.bottom())
                 .max_by(|a, b| a.bottom().total_cmp(&b.bottom()));
-            if let Some(bar) = under {
-                assert!(label.bottom() <= bar.top() + 0.5, "n={n} at {label:?} is not above its bar {bar:?}");
-            }
+            // A 0 % bar is drawn as nothing: its label stands over the axis alone.
+            let Some(bar) = under else {
+                zero_bars += 1;
+                continue;
+            };
+            assert!(label.bottom() <= bar.top() + 0.5, "n={n} at {label:?} is not above its bar {bar:?}");
+            // (within a point: upright text is centred on its baseline's box, not its ink)
+            assert!((centre - (bar.left() + bar.right()) / 2.0).abs() < 1.3, "n={n} at {label:?} is not centred on its bar {bar:?}");
         }
     }
+    // Every label with no bar under it is a 0 % bar's.
+    let zero_rates = data().success_by_class.iter().flat_map(|m| m.values()).filter(|r| r.rate == 0.0).count();
+    assert!(zero_rates > 0 && zero_bars == zero_rates, "{zero_bars} labels without a bar, {zero_rates} bars of 0 %");
 }
 
 /// The colour of the legend key just left of `label`.
@@ -192,8 +220,10 @@ fn the_presets_stages_have_distinct_colours() {
     let known = palette::known_stages();
     let colours: std::collections::HashSet<_> = known.iter().map(|s| format!("{:?}", palette::stage(s))).collect();
     assert_eq!(colours.len(), known.len(), "{known:?}");
-    // A custom stage's colour depends on its name only.
-    assert_eq!(format!("{:?}", palette::stage("my_wiggle")), format!("{:?}", palette::stage("my_wiggle")));
+    // The colours are the reports' promise: a change of palette or order shows here.
+    assert_eq!(palette::stage("start_penetration"), RGBColor(0x33, 0x22, 0x88));
+    assert_eq!(palette::stage("nothing_grasped"), RGBColor(0xEE, 0x88, 0x66));
+    assert_eq!(palette::stage("sim_error"), RGBColor(0xBB, 0xBB, 0xBB));
 }
 
 #[test]

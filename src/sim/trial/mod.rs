@@ -175,11 +175,10 @@ fn fail(at: FailedAt, reason: impl Into<String>) -> Failure {
 /// (the fingers' boxes overlap when nothing stops them), not a gap.
 fn closed_on_nothing(gap: f64) -> String {
     let mm = gap * 1e3;
-    if mm < 0.05 {
-        let pressed = if mm < 0.0 { -mm } else { 0.0 };
-        format!("the fingers closed without touching the object (their pads pressed {pressed:.1} mm into each other)")
-    } else {
-        format!("the fingers closed to a {mm:.1} mm gap without touching the object")
+    match mm {
+        _ if mm <= -0.05 => format!("the fingers closed without touching the object (their pads pressed {:.1} mm into each other)", -mm),
+        _ if mm < 0.05 => "the fingers closed fully without touching the object".to_string(),
+        _ => format!("the fingers closed to a {mm:.1} mm gap without touching the object"),
     }
 }
 
@@ -391,7 +390,7 @@ mod tests {
     #[test]
     fn a_negative_gap_reads_as_pads_pressed_together() {
         assert_eq!(closed_on_nothing(-0.0012), "the fingers closed without touching the object (their pads pressed 1.2 mm into each other)");
-        assert_eq!(closed_on_nothing(0.0), "the fingers closed without touching the object (their pads pressed 0.0 mm into each other)");
+        assert_eq!(closed_on_nothing(-0.00002), "the fingers closed fully without touching the object");
         assert_eq!(closed_on_nothing(0.0123), "the fingers closed to a 12.3 mm gap without touching the object");
     }
 
