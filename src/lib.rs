@@ -8,7 +8,6 @@
 
 pub mod atomic;
 pub mod batch;
-pub mod cli;
 pub mod demo;
 pub mod engine;
 pub mod export;

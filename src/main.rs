@@ -1,5 +1,9 @@
-//! The `mjgrasp` binary: the command line of [`mjgrasp::cli`], with decompositions in child
-//! processes of this very image.
+//! The `mjgrasp` binary: the command line ([`cli`]) over the library, with decompositions in
+//! child processes of this very image. The command line lives here, not in the library, so that no
+//! library type carries a parser's derive; the Python extension compiles the same `src/cli/` for
+//! its `mjgrasp` command.
+
+mod cli;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -15,5 +19,5 @@ fn own_image() -> PathBuf {
 
 fn main() -> ExitCode {
     let worker = Isolation::ChildProcess { program: own_image(), args: Vec::new() };
-    ExitCode::from(mjgrasp::cli::main(std::env::args_os(), &worker))
+    ExitCode::from(cli::main(std::env::args_os(), &worker))
 }

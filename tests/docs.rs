@@ -11,7 +11,15 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use clap::{CommandFactory, Parser};
-use mjgrasp::cli::options::Cli;
+
+// The binary's option definitions (the command line is not in the library): the parser the docs'
+// commands must pass. Their own unit tests come along and run here too; the rest of the binary's
+// use of them is not here, hence the allowance.
+#[allow(dead_code)]
+#[path = "../src/cli/options.rs"]
+mod options;
+
+use options::Cli;
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -11,6 +11,11 @@ use numpy::PyReadonlyArray3;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
+// The binary's command line, compiled here too: `mjgrasp` from pip is the same program as the
+// binary, and the library stays free of the parser.
+#[path = "../../src/cli/mod.rs"]
+mod command_line;
+
 use mjgrasp::batch::{RunObserver, evaluate as run};
 use mjgrasp::geometry::decomposition::Isolation;
 use mjgrasp::geometry::pose::pose_from_matrix;
@@ -213,7 +218,7 @@ fn protocol_names() -> Vec<&'static str> {
 fn cli(py: Python<'_>, argv: Vec<String>, worker: Vec<String>) -> PyResult<u8> {
     let (program, args) = worker.split_first().map(|(p, a)| (PathBuf::from(p), a.to_vec())).ok_or_else(|| PyValueError::new_err("worker: empty command"))?;
     let worker = Isolation::ChildProcess { program, args };
-    Ok(py.detach(|| mjgrasp::cli::main(argv.into_iter().map(Into::into), &worker)))
+    Ok(py.detach(|| command_line::main(argv.into_iter().map(Into::into), &worker)))
 }
 
 /// The decomposition worker (`python -m mjgrasp._worker decompose-worker --request IN --response OUT`).

@@ -4,7 +4,8 @@ read from every `crate::<module>` path in the code outside tests, and between it
 `crate::`, `super::` and `self::` path resolved to the file that defines it). Prints the top-level
 edges and exits 1 when either graph has a cycle, naming it: a circle between two files of one
 folder fails as one between folders does. A folder's `mod.rs` may use what the folder holds (it is
-the folder's face), and a `pub use` re-export is no dependency. Used by scripts/test.sh."""
+the folder's face), and a `pub use` re-export is no dependency. The binary (`main.rs` and its
+command line in `cli/`) sits on top of the library and is not part of it. Used by scripts/test.sh."""
 
 import pathlib
 import re
@@ -18,7 +19,7 @@ GROUP = re.compile(r"\bcrate::\{([^;]*)\}", re.S)
 
 def top_module(file: pathlib.Path) -> str | None:
     rel = file.relative_to(SRC)
-    if rel.parts[0] in ("main.rs", "cli.rs", "lib.rs"):
+    if rel.parts[0] in ("main.rs", "cli", "lib.rs"):
         return None
     return rel.parts[0].removesuffix(".rs")
 

@@ -12,18 +12,18 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, anyhow};
 use clap::Parser;
 
-use crate::batch::evaluate;
-use crate::geometry::cache::{HullCache, default_cache_dir};
-use crate::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
-use crate::inputs::manifest::GraspSets;
-use crate::outcome::Outcome;
-use crate::protocol::Protocol;
-use crate::replay::page::PageRequest;
-use crate::report::HTML_FILE;
-use crate::report::paper::{ModelRow, ModelRun, Table, write_tables};
-use crate::report::plots::{PlotData, SvgPlot, svg_plots, write_plots};
-use crate::report::summary::RunSummary;
-use crate::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
+use mjgrasp::batch::evaluate;
+use mjgrasp::geometry::cache::{HullCache, default_cache_dir};
+use mjgrasp::geometry::decomposition::{Decomposer, DecompositionParams, Isolation};
+use mjgrasp::inputs::manifest::GraspSets;
+use mjgrasp::outcome::Outcome;
+use mjgrasp::protocol::Protocol;
+use mjgrasp::replay::page::PageRequest;
+use mjgrasp::report::HTML_FILE;
+use mjgrasp::report::paper::{ModelRow, ModelRun, Table, write_tables};
+use mjgrasp::report::plots::{PlotData, SvgPlot, svg_plots, write_plots};
+use mjgrasp::report::summary::RunSummary;
+use mjgrasp::spec::{ProtocolSource, RunSpec, SpecError, choose_gripper, grasp_format, resolve_objects};
 
 use options::{Cli, CliNames, Command, DecompositionArgs, EvalArgs, ExportSceneArgs, HtmlArgs, HullsArgs, PrepareArgs, ReplayArgs, SceneArgs, default_threads};
 
@@ -69,7 +69,7 @@ fn eval(args: EvalArgs, worker: &Isolation) -> Result<Outcome> {
         density: args.density,
         grasps: args.grasps,
         manifest: args.manifest,
-        format: args.format,
+        format: args.format.map(Into::into),
         convention: args.convention,
         gripper: args.gripper.gripper,
         force_gripper: args.gripper.force_gripper,
@@ -129,7 +129,7 @@ fn write_page(
     worker: &Isolation,
 ) -> Result<Outcome> {
     let request = PageRequest { runs, summaries, table, plots, out, replays: html.replays, cache };
-    let written = crate::replay::page::write_page(&request, worker)?;
+    let written = mjgrasp::replay::page::write_page(&request, worker)?;
     for note in &written.notes {
         eprintln!("mjgrasp: warning: {note}");
     }
@@ -138,16 +138,16 @@ fn write_page(
 }
 
 fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
-    use crate::prepare::{PrepareOptions, prepare};
+    use mjgrasp::prepare::{PrepareOptions, prepare};
     let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
     let dir = args.cache.or_else(default_cache_dir).context("no cache folder: pass --cache DIR (or set MJGRASP_CACHE)")?;
-    let threads = crate::spec::threads(Some(args.threads))?;
-    crate::notice::set_quiet(args.quiet);
+    let threads = mjgrasp::spec::threads(Some(args.threads))?;
+    mjgrasp::notice::set_quiet(args.quiet);
     let options = PrepareOptions {
         dataset_root: root,
-        objects: crate::shard::select(args.shard, &objects),
+        objects: mjgrasp::shard::select(args.shard, &objects),
         threads,
-        density: crate::geometry::mass::ACRONYM_DENSITY,
+        density: mjgrasp::geometry::mass::ACRONYM_DENSITY,
         decomposer: decomposer(&args.decomposition, Some(dir.clone()), worker, threads)?,
     };
     outln!(
@@ -160,7 +160,7 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
         "missing mm p50/p95/max >1mm",
         "parts"
     );
-    let figures = |d: &crate::geometry::surface_error::Distances| format!("{:.2}/{:.2}/{:.1} {:.0}%", d.p50_mm, d.p95_mm, d.max_mm, 100.0 * d.beyond_1mm);
+    let figures = |d: &mjgrasp::geometry::surface_error::Distances| format!("{:.2}/{:.2}/{:.1} {:.0}%", d.p50_mm, d.p95_mm, d.max_mm, 100.0 * d.beyond_1mm);
     let totals = prepare(&options, |result| match result {
         Ok(r) => {
             let error = r.geometry.surface_error.as_ref();
@@ -179,10 +179,10 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
     })?;
     outln!(
         "{} ({} failed) in {:.1} s on {}; per-object times sum to {:.1} s (speed-up {:.2}); cache {}",
-        crate::notice::plural(totals.objects, "object"),
+        mjgrasp::notice::plural(totals.objects, "object"),
         totals.failed,
         totals.wall_seconds,
-        crate::notice::plural(options.threads, "thread"),
+        mjgrasp::notice::plural(options.threads, "thread"),
         totals.object_seconds,
         totals.object_seconds / totals.wall_seconds.max(1e-9),
         dir.display()
@@ -191,7 +191,7 @@ fn prepare(args: PrepareArgs, worker: &Isolation) -> Result<Outcome> {
 }
 
 fn hulls(args: HullsArgs, worker: &Isolation) -> Result<Outcome> {
-    let decomposer = decomposer(&args.decomposition, args.cache, worker, crate::spec::threads(None)?)?;
+    let decomposer = decomposer(&args.decomposition, args.cache, worker, mjgrasp::spec::threads(None)?)?;
     let (root, objects) = resolve_objects(args.dataset.clone(), args.objects.clone())?;
     let mut failed = 0;
     for file in &objects {
@@ -205,10 +205,10 @@ fn hulls(args: HullsArgs, worker: &Isolation) -> Result<Outcome> {
 
 /// One object's parts as OBJ files with their index, into `out/<object>/`.
 fn write_hulls(file: &Path, root: &Path, decomposer: &Decomposer, out: &Path) -> Result<()> {
-    use crate::geometry::decomposition::{Parts, hull_files};
-    use crate::inputs::source::ObjectSource;
-    let source = ObjectSource::read(file, root, crate::geometry::mass::ACRONYM_DENSITY)?;
-    let object = crate::object::PreparedObject::load(source, decomposer)?;
+    use mjgrasp::geometry::decomposition::{Parts, hull_files};
+    use mjgrasp::inputs::source::ObjectSource;
+    let source = ObjectSource::read(file, root, mjgrasp::geometry::mass::ACRONYM_DENSITY)?;
+    let object = mjgrasp::object::PreparedObject::load(source, decomposer)?;
     let error = object.geometry.surface_error.context("parts without a surface error")?;
     let dir = out.join(&object.source.name);
     hull_files::write_parts(&dir, &object.source.name, &decomposer.params, &Parts { hulls: object.hulls, error })?;
@@ -217,8 +217,8 @@ fn write_hulls(file: &Path, root: &Path, decomposer: &Decomposer, out: &Path) ->
 }
 
 fn schedule(run: &Path, workers: &[usize], count: Option<usize>) -> Result<Outcome> {
-    use crate::pipeline::model::{per_object, pipeline, repeat};
-    let measured = crate::report::timings::read_timings(&run.join(crate::report::timings::TIMINGS_FILE))?;
+    use mjgrasp::pipeline::model::{per_object, pipeline, repeat};
+    let measured = mjgrasp::report::timings::read_timings(&run.join(mjgrasp::report::timings::TIMINGS_FILE))?;
     if measured.is_empty() {
         anyhow::bail!("{}: no timings recorded", run.display());
     }
@@ -228,12 +228,12 @@ fn schedule(run: &Path, workers: &[usize], count: Option<usize>) -> Result<Outco
     let trials: f64 = objects.iter().flat_map(|o| &o.grasp_seconds).sum();
     let like = if objects.len() == measured.len() { String::new() } else { format!(" like its {} repeated", measured.len()) };
     outln!("{}: {} objects{like}, {grasps} grasps; preparing {prepare:.1} s, trials {trials:.1} s of work", run.display(), objects.len());
-    if let Ok(text) = std::fs::read_to_string(run.join(crate::report::SUMMARY_FILE)) {
-        let summary: crate::report::summary::RunSummary = serde_json::from_str(&text).context("summary.json")?;
+    if let Ok(text) = std::fs::read_to_string(run.join(mjgrasp::report::SUMMARY_FILE)) {
+        let summary: mjgrasp::report::summary::RunSummary = serde_json::from_str(&text).context("summary.json")?;
         if let Some(t) = summary.timing {
             outln!(
                 "measured: {}, wall {:.1} s, CPU {:.1} s, utilisation {:.2}",
-                crate::notice::plural(t.threads, "thread"),
+                mjgrasp::notice::plural(t.threads, "thread"),
                 t.wall_seconds,
                 t.cpu_seconds,
                 t.utilisation
@@ -279,7 +279,7 @@ fn report(
     let rows = list.iter().zip(&summaries).map(|(run, summary)| ModelRow::of(run, summary)).collect::<Result<Vec<_>>>()?;
     let table = Table::new(rows.clone(), empty.iter().map(|(run, _)| run.name.clone()).collect(), allow_different);
     out!("{}", write_tables(&table, out)?);
-    let geometry = crate::report::geometry::write_geometry_tables(&summaries, out)?;
+    let geometry = mjgrasp::report::geometry::write_geometry_tables(&summaries, out)?;
     let data = PlotData::read(&list, &summaries, rows)?;
     let svgs = svg_plots(&data)?;
     let plots = write_plots(&svgs, out)?;
@@ -309,8 +309,8 @@ fn compare(
     cache: Option<PathBuf>,
     worker: &Isolation,
 ) -> Result<Outcome> {
-    use crate::replay::compare_page as page;
-    use crate::report::compare::{CompareOptions, compare_sides, read_side};
+    use mjgrasp::replay::compare_page as page;
+    use mjgrasp::report::compare::{CompareOptions, compare_sides, read_side};
     let (a, b) = (read_side(a)?, read_side(b)?);
     let comparison = compare_sides(&a, &b, CompareOptions { allow_different })?;
     out!("{}", comparison.human(list));
@@ -328,26 +328,26 @@ fn compare(
 }
 
 fn scene(args: SceneArgs, worker: &Isolation) -> Result<Outcome> {
-    use crate::export::{SceneRequest, export_scene};
+    use mjgrasp::export::{SceneRequest, export_scene};
     let (dataset, _) = resolve_objects(args.dataset, vec![args.object.clone()])?;
     let grasps = match &args.grasps {
-        Some(file) => Some(GraspSets::for_object(&args.object, file.clone(), grasp_format(file, args.format)?, args.convention.as_deref())?),
+        Some(file) => Some(GraspSets::for_object(&args.object, file.clone(), grasp_format(file, args.format.map(Into::into))?, args.convention.as_deref())?),
         None => None,
     };
     let hand = choose_gripper(args.gripper.as_deref(), grasps.as_ref(), true)?.gripper;
     let request = SceneRequest { object: &args.object, dataset: &dataset, grasps: grasps.as_ref(), grasp: args.grasp };
     let protocol = hand.runs(protocol(&args.protocol)?);
-    let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache, worker, crate::spec::threads(None)?)?)?;
+    let written = export_scene(&request, &protocol, &hand, &args.out, &decomposer(&args.decomposition, args.cache, worker, mjgrasp::spec::threads(None)?)?)?;
     outln!("{}", written.display());
     Ok(Outcome::Complete)
 }
 
 fn export_scene(args: ExportSceneArgs, worker: &Isolation) -> Result<Outcome> {
-    use crate::export::neutral::{ExportRequest, export_neutral_scene};
+    use mjgrasp::export::neutral::{ExportRequest, export_neutral_scene};
     let scene = args.scene;
     let (dataset, _) = resolve_objects(scene.dataset, vec![scene.object.clone()])?;
     let grasps = match &scene.grasps {
-        Some(file) => Some(GraspSets::for_object(&scene.object, file.clone(), grasp_format(file, scene.format)?, scene.convention.as_deref())?),
+        Some(file) => Some(GraspSets::for_object(&scene.object, file.clone(), grasp_format(file, scene.format.map(Into::into))?, scene.convention.as_deref())?),
         None => None,
     };
     let hand = choose_gripper(scene.gripper.as_deref(), grasps.as_ref(), true)?.gripper;
@@ -358,11 +358,11 @@ fn export_scene(args: ExportSceneArgs, worker: &Isolation) -> Result<Outcome> {
         grasps: grasps.as_ref(),
         sample: args.sample,
         seed: args.seed,
-        density: crate::geometry::mass::ACRONYM_DENSITY,
-        step_budget: crate::batch::DEFAULT_STEP_BUDGET,
+        density: mjgrasp::geometry::mass::ACRONYM_DENSITY,
+        step_budget: mjgrasp::batch::DEFAULT_STEP_BUDGET,
         engine: args.engine.parse()?,
     };
-    let decomposer = decomposer(&scene.decomposition, scene.cache, worker, crate::spec::threads(None)?)?;
+    let decomposer = decomposer(&scene.decomposition, scene.cache, worker, mjgrasp::spec::threads(None)?)?;
     let (path, count) = export_neutral_scene(&request, &protocol, &hand, &scene.out, &decomposer)?;
     outln!("{} ({count} trials)", path.display());
     Ok(Outcome::Complete)
@@ -372,12 +372,12 @@ fn replay(args: ReplayArgs, worker: &Isolation) -> Result<Outcome> {
     if !(args.fps.is_finite() && args.fps > 0.0) {
         anyhow::bail!("--fps {}: must be a positive number of frames per second", args.fps);
     }
-    let stem = crate::inputs::dataset::object_stem(&args.object);
+    let stem = mjgrasp::inputs::dataset::object_stem(&args.object);
     let out = args.out.unwrap_or_else(|| args.run.join("replays").join(format!("{stem}-{}.glb", args.grasp)));
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     }
-    let request = crate::replay::ReplayRequest {
+    let request = mjgrasp::replay::ReplayRequest {
         run: &args.run,
         object: &args.object,
         dataset: args.dataset.as_deref(),
@@ -386,24 +386,24 @@ fn replay(args: ReplayArgs, worker: &Isolation) -> Result<Outcome> {
         fps: args.fps,
         cache: args.cache,
     };
-    let replayed = crate::replay::replay(&request, worker)?;
-    let verdict = crate::replay::verdict(replayed.record.success, &replayed.record.failed_stage);
+    let replayed = mjgrasp::replay::replay(&request, worker)?;
+    let verdict = mjgrasp::replay::verdict(replayed.record.success, &replayed.record.failed_stage);
     outln!("{}: {} frames over {:.2} s; {verdict}, as recorded", out.display(), replayed.frames, replayed.seconds);
     Ok(Outcome::Complete)
 }
 
 fn demo(out: &Path, grasps: usize, seed: u64, models: bool) -> Result<Outcome> {
     if models {
-        let manifest = crate::demo::models::write_demo_models(out, grasps, seed, default_threads(), default_cache_dir())?;
-        crate::demo::write_mesh_only_object(out, grasps, seed)?;
+        let manifest = mjgrasp::demo::models::write_demo_models(out, grasps, seed, default_threads(), default_cache_dir())?;
+        mjgrasp::demo::write_mesh_only_object(out, grasps, seed)?;
         // The manifest alone, so that a script can take it from stdout.
         outln!("{}", manifest.display());
         return Ok(Outcome::Complete);
     }
-    for h5 in crate::demo::write_demo_dataset(out, grasps, seed)? {
+    for h5 in mjgrasp::demo::write_demo_dataset(out, grasps, seed)? {
         outln!("{}", h5.display());
     }
-    let (spec, yaml) = crate::demo::write_mesh_only_object(out, grasps, seed)?;
+    let (spec, yaml) = mjgrasp::demo::write_mesh_only_object(out, grasps, seed)?;
     outln!("{}\n{}", spec.display(), yaml.display());
     Ok(Outcome::Complete)
 }
@@ -414,7 +414,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
         Command::Prepare(args) => prepare(args, worker),
         Command::Hulls(args) => hulls(args, worker),
         Command::DecomposeWorker { request, response } => {
-            crate::geometry::decomposition::child::serve(&request, &response)?;
+            mjgrasp::geometry::decomposition::child::serve(&request, &response)?;
             Ok(Outcome::Complete)
         }
         Command::Schedule { run, workers, objects } => schedule(&run, &workers, objects),
@@ -423,7 +423,7 @@ fn run(cli: Cli, worker: &Isolation) -> Result<Outcome> {
         Command::Replay(args) => replay(args, worker),
         Command::Demo { out, grasps, seed, models } => demo(&out, grasps, seed, models),
         Command::Merge { shards, out } => {
-            let summary = crate::merge::merge(&shards, &out)?;
+            let summary = mjgrasp::merge::merge(&shards, &out)?;
             out!("{}", summary.human());
             outln!("results: {}", out.display());
             Ok(summary.outcome())

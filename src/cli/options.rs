@@ -4,16 +4,16 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use crate::batch::DEFAULT_STEP_BUDGET;
-use crate::geometry::decomposition::{AutoParams, CoacdParams, CutsParams, DecompositionParams, Preprocess, VhacdParams};
-use crate::inputs::conventions::GraspFormat;
-use crate::metrics::emd::EmdParams;
-use crate::protocol::PRESETS;
-use crate::shard::Shard;
-use crate::spec::{Setting, SettingNames};
+use mjgrasp::batch::DEFAULT_STEP_BUDGET;
+use mjgrasp::geometry::decomposition::{AutoParams, CoacdParams, CutsParams, DecompositionParams, Preprocess, VhacdParams};
+use mjgrasp::inputs::conventions::GraspFormat;
+use mjgrasp::metrics::emd::EmdParams;
+use mjgrasp::protocol::PRESETS;
+use mjgrasp::shard::Shard;
+use mjgrasp::spec::{Setting, SettingNames};
 
 #[derive(Parser)]
-#[command(name = "mjgrasp", version = crate::VERSION_LINE, about = "Deterministic MuJoCo evaluator for parallel-jaw grasps on ACRONYM objects")]
+#[command(name = "mjgrasp", version = mjgrasp::VERSION_LINE, about = "Deterministic MuJoCo evaluator for parallel-jaw grasps on ACRONYM objects")]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -162,7 +162,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "FILE")]
     pub mesh: Vec<PathBuf>,
     /// Density of objects given as a bare mesh, kg/m³ (ACRONYM's).
-    #[arg(long, default_value_t = crate::geometry::mass::ACRONYM_DENSITY)]
+    #[arg(long, default_value_t = mjgrasp::geometry::mass::ACRONYM_DENSITY)]
     pub density: f64,
     /// Protocol preset.
     #[arg(long, default_value = "lift", value_parser = PRESETS)]
@@ -198,7 +198,7 @@ pub struct EvalArgs {
     /// Layout of the --grasps file (a generator's convention) [default: from its extension: .yaml
     /// graspgen, .csv pose-quat, .npy/.npz/.json/.h5 acronym].
     #[arg(long, value_enum)]
-    pub format: Option<GraspFormat>,
+    pub format: Option<FormatArg>,
     /// The generator's gripper frame, when not the gripper's own: a named convention (acronym,
     /// graspgen-franka-panda, graspgen-robotiq-2f-85, graspgen-robotiq-2f-140, cgdf) or a JSON file.
     #[arg(long, value_name = "NAME|FILE")]
@@ -280,6 +280,53 @@ impl EmdArgs {
     }
 }
 
+/// Layout of a grasp file: the library's [`GraspFormat`] as a flag's values (the library's types
+/// carry no command-line derives; these mirror them, their names the same as in run specs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// `[N,4,4]` homogeneous matrices in the ACRONYM frame (SE(3)-DiffusionFields, CGDF, GraspLDM's matrices).
+    Acronym,
+    /// `[N,6]` rows of translation and modified Rodrigues parameters.
+    Graspldm,
+    /// `[N,17]` GraspNet-1Billion rows.
+    Graspnet,
+    /// GraspGen's `isaac_grasp` YAML.
+    Graspgen,
+    /// `[N,7|8]` rows of position, quaternion (w first) and an optional score.
+    PoseQuat,
+}
+
+impl From<FormatArg> for GraspFormat {
+    fn from(format: FormatArg) -> Self {
+        match format {
+            FormatArg::Acronym => GraspFormat::Acronym,
+            FormatArg::Graspldm => GraspFormat::Graspldm,
+            FormatArg::Graspnet => GraspFormat::Graspnet,
+            FormatArg::Graspgen => GraspFormat::Graspgen,
+            FormatArg::PoseQuat => GraspFormat::PoseQuat,
+        }
+    }
+}
+
+/// CoACD's remeshing choice ([`Preprocess`]) as a flag's values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PreprocessArg {
+    /// Remesh to a manifold first only when the mesh is not one.
+    Auto,
+    On,
+    Off,
+}
+
+impl From<PreprocessArg> for Preprocess {
+    fn from(preprocess: PreprocessArg) -> Self {
+        match preprocess {
+            PreprocessArg::Auto => Preprocess::Auto,
+            PreprocessArg::On => Preprocess::On,
+            PreprocessArg::Off => Preprocess::Off,
+        }
+    }
+}
+
 /// Which decomposition backend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Backend {
@@ -327,7 +374,7 @@ pub struct DecompositionArgs {
     pub coacd_threshold: Option<f64>,
     /// CoACD: remesh to a manifold first [default: auto].
     #[arg(long, value_enum)]
-    pub coacd_preprocess: Option<Preprocess>,
+    pub coacd_preprocess: Option<PreprocessArg>,
     /// CoACD: voxel resolution of that remeshing [default: 50].
     #[arg(long)]
     pub coacd_preprocess_resolution: Option<u32>,
@@ -410,7 +457,7 @@ impl DecompositionArgs {
         CoacdParams {
             threshold: self.coacd_threshold.unwrap_or(d.threshold),
             max_hulls: self.max_hulls.or(d.max_hulls),
-            preprocess: self.coacd_preprocess.unwrap_or(d.preprocess),
+            preprocess: self.coacd_preprocess.map_or(d.preprocess, Into::into),
             preprocess_resolution: self.coacd_preprocess_resolution.unwrap_or(d.preprocess_resolution),
             sample_resolution: self.coacd_resolution.unwrap_or(d.sample_resolution),
             mcts_iterations: self.coacd_mcts_iterations.unwrap_or(d.mcts_iterations),
@@ -470,7 +517,7 @@ pub struct SceneArgs {
     pub grasps: Option<PathBuf>,
     /// Layout of the --grasps file [default: from its extension, as `eval --format`].
     #[arg(long, value_enum)]
-    pub format: Option<GraspFormat>,
+    pub format: Option<FormatArg>,
     /// The generator's gripper frame, as `eval --convention`.
     #[arg(long, value_name = "NAME|FILE")]
     pub convention: Option<String>,
@@ -629,6 +676,49 @@ mod tests {
         }
         for sub in command.get_subcommands() {
             every_argument(sub, &format!("{path} {}", sub.get_name()), found);
+        }
+    }
+
+    /// The flag's value that means `format`: a match over the library's variants, so that a new
+    /// one cannot be left out of the command line.
+    fn format_flag(format: GraspFormat) -> FormatArg {
+        match format {
+            GraspFormat::Acronym => FormatArg::Acronym,
+            GraspFormat::Graspldm => FormatArg::Graspldm,
+            GraspFormat::Graspnet => FormatArg::Graspnet,
+            GraspFormat::Graspgen => FormatArg::Graspgen,
+            GraspFormat::PoseQuat => FormatArg::PoseQuat,
+        }
+    }
+
+    fn preprocess_flag(preprocess: Preprocess) -> PreprocessArg {
+        match preprocess {
+            Preprocess::Auto => PreprocessArg::Auto,
+            Preprocess::On => PreprocessArg::On,
+            Preprocess::Off => PreprocessArg::Off,
+        }
+    }
+
+    /// A flag's value as clap spells it, and the library's value as a run spec spells it.
+    fn names<F: ValueEnum, L: serde::Serialize>(flag: F, library: L) -> (String, String) {
+        let spec = serde_json::to_value(library).unwrap().as_str().unwrap().to_string();
+        (flag.to_possible_value().unwrap().get_name().to_string(), spec)
+    }
+
+    #[test]
+    fn the_flags_values_are_the_library_values_under_the_run_specs_names() {
+        for &flag in FormatArg::value_variants() {
+            let format = GraspFormat::from(flag);
+            assert_eq!(format_flag(format), flag);
+            let (clap_name, spec_name) = names(flag, format);
+            assert_eq!(clap_name, spec_name);
+            assert_eq!(clap_name, format.name());
+        }
+        for &flag in PreprocessArg::value_variants() {
+            let preprocess = Preprocess::from(flag);
+            assert_eq!(preprocess_flag(preprocess), flag);
+            let (clap_name, spec_name) = names(flag, preprocess);
+            assert_eq!(clap_name, spec_name);
         }
     }
 

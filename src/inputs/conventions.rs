@@ -14,14 +14,13 @@
 //! Every pose is validated as [`crate::geometry::pose::pose_from_matrix`] does.
 
 use anyhow::{Result, bail};
-use clap::ValueEnum;
 use nalgebra::{Matrix3, Matrix4, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::pose::{Pose, pose_from_matrix};
 
 /// How the rows of a grasp file map to ACRONYM hand poses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GraspFormat {
     /// `[N,4,4]` homogeneous matrices in the ACRONYM frame (SE(3)-DiffusionFields, CGDF, GraspLDM's matrices).

@@ -21,7 +21,7 @@ pub fn library_path() -> PathBuf {
     std::env::var_os("MJGRASP_COACD_LIB").map_or_else(|| PathBuf::from(FETCHED), PathBuf::from)
 }
 
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Preprocess {
     /// Remesh to a manifold first only when the mesh is not one.
