@@ -138,3 +138,26 @@ impl Triplets {
         CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.values)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// W = [e₁, t·e₂] with t exactly at the rank tolerance (10⁻⁹ σ_max): `rank` counts one
+    /// direction, so a wrench along e₂ is outside the span that `resisted_count` balances, although
+    /// the second column alone would push that way. The two must draw the line at the same place.
+    #[test]
+    fn a_direction_at_the_rank_tolerance_is_outside_the_span() {
+        let at_tolerance = 1e-9 * 1.0;
+        let mut w = DMatrix::zeros(6, 2);
+        w[(0, 0)] = 1.0;
+        w[(1, 1)] = at_tolerance;
+        assert_eq!(rank(&singular_values(&w)), 1);
+        let along_e2 = Vector6::new(0.0, 1.0, 0.0, 0.0, 0.0, 0.0);
+        assert_eq!(resisted_count(&w, &[along_e2], false), Ok(0));
+        // Just above the tolerance the direction counts, and the LP balances it.
+        w[(1, 1)] = 2.0 * at_tolerance;
+        assert_eq!(rank(&singular_values(&w)), 2);
+        assert_eq!(resisted_count(&w, &[along_e2], false), Ok(1));
+    }
+}
