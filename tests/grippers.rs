@@ -174,7 +174,11 @@ fn bad_object_specs_and_gripper_names_are_named() {
         "--out",
         dir.path().join("u").to_str().unwrap(),
     ]);
-    assert!(stderr(&unknown).contains("--gripper: robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140)"), "{}", stderr(&unknown));
+    assert!(
+        stderr(&unknown).contains("--gripper: robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140, menagerie-robotiq-2f-85)"),
+        "{}",
+        stderr(&unknown)
+    );
     let no_grasps = eval(&["--mesh", spec.to_str().unwrap(), "--out", dir.path().join("g").to_str().unwrap()]);
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.path().join("g/summary.json")).unwrap()).unwrap();
     assert!(no_grasps.status.code() == Some(2) && summary["errors"][0]["error"].as_str().unwrap().contains("has no grasps of its own"), "{summary}");

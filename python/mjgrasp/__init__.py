@@ -210,7 +210,8 @@ def evaluate(
         protocol: a preset name (:func:`protocol_names`) or a protocol dict (:func:`protocol`).
         engine: ``"mujoco"`` or ``"rapier"`` (the same scene in rapier, docs/engines.md); another
             name is a ``ValueError``.
-        gripper: ``"franka"``, ``"robotiq-2f-85"``, ``"robotiq-2f-140"`` or a gripper spec path;
+        gripper: ``"franka"``, ``"robotiq-2f-85"``, ``"robotiq-2f-140"``,
+            ``"menagerie-robotiq-2f-85"``, ``"mjcf:FILE"`` (an MJCF gripper) or a gripper spec path;
             ``None``: the gripper the grasps name (a GraspGen YAML's ``gripper:``, a convention's),
             the Franka hand for ACRONYM's grasps and the ``acronym`` and ``graspldm`` formats
             (arrays are ACRONYM's frame); for other grasps it must be given (``ValueError``).

@@ -112,6 +112,7 @@ pub fn evaluate(options: &EvalOptions) -> Result<RunSummary> {
     {
         bail!("{}: no generated grasp set given for this object", h5.display());
     }
+    crate::engine::ObjectWorld::check_gripper(&options.gripper.gripper, &options.protocol, options.engine)?;
     let clock = RunClock::start();
     std::fs::create_dir_all(&options.out_dir).with_context(|| format!("{}: cannot create", options.out_dir.display()))?;
     // Held until the summary is written: no second writer doubles the records.

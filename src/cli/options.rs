@@ -242,9 +242,10 @@ pub struct HtmlArgs {
 
 #[derive(clap::Args)]
 pub struct GripperArgs {
-    /// franka, robotiq-2f-85, robotiq-2f-140, or a gripper spec (JSON naming a URDF) [default:
-    /// the gripper the grasps name; franka for ACRONYM's grasps and the acronym and graspldm
-    /// formats; otherwise required].
+    /// franka, robotiq-2f-85, robotiq-2f-140, menagerie-robotiq-2f-85, mjcf:FILE (an MJCF
+    /// gripper with its interface file; docs/grippers.md), or a gripper spec (JSON naming a URDF)
+    /// [default: the gripper the grasps name; franka for ACRONYM's grasps and the acronym and
+    /// graspldm formats; otherwise required].
     #[arg(long, value_name = "NAME|SPEC")]
     pub gripper: Option<String>,
     /// Evaluate grasps made for another gripper (their file or convention says which) with this one.
@@ -536,7 +537,8 @@ pub struct SceneArgs {
     /// Decomposition cache folder [default: $MJGRASP_CACHE or ~/.cache/mjgrasp].
     #[arg(long)]
     pub cache: Option<PathBuf>,
-    /// franka, robotiq-2f-85, robotiq-2f-140, or a gripper spec (JSON naming a URDF).
+    /// franka, robotiq-2f-85, robotiq-2f-140, menagerie-robotiq-2f-85, mjcf:FILE (an MJCF
+    /// gripper with its interface file), or a gripper spec (JSON naming a URDF).
     #[arg(long, value_name = "NAME|SPEC")]
     pub gripper: Option<String>,
     #[command(flatten)]

@@ -139,6 +139,10 @@ pub trait Engine {
     /// The object's centre of mass, world frame.
     fn object_com(&self) -> Point3<f64>;
     fn fingers(&self) -> [FingerState; 2];
+    /// Each body of an attached MJCF gripper in the hand frame, in the order of
+    /// [`mujoco::World::drawn_hand_bodies`]; empty for slide fingers, which replays draw from
+    /// their openings.
+    fn hand_body_poses(&self) -> Vec<Pose>;
     /// Hand–object contacts now.
     fn contacts(&self) -> Vec<HandContact>;
     /// Contacts of each finger with the object (cheaper than [`Engine::contacts`]).
@@ -165,7 +169,7 @@ impl ObjectWorld {
     /// its engine-neutral description (the same shapes, masses and friction). The hand starts at
     /// the origin; trials move it.
     pub fn build(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, engine: EngineKind) -> Result<ObjectWorld> {
-        let mujoco = mujoco::World::from_xml(&scene_xml(object, protocol, gripper, &Pose::identity()))?;
+        let mujoco = mujoco::World::compile(&scene_xml(object, protocol, gripper, &Pose::identity()), gripper, protocol)?;
         Ok(match engine {
             EngineKind::Mujoco => ObjectWorld::Mujoco(mujoco),
             EngineKind::Rapier => {
@@ -173,6 +177,29 @@ impl ObjectWorld {
                 ObjectWorld::Rapier(rapier::RapierWorld::new(scene, protocol)?)
             }
         })
+    }
+
+    /// Refuses, before a run writes anything, an MJCF gripper whose interface does not fit its
+    /// MJCF or that `engine` cannot run: it is compiled into a scene with a small cube. The
+    /// parallel-jaw models need no check (their MJCF is written by mjgrasp).
+    pub fn check_gripper(gripper: &Gripper, protocol: &Protocol, engine: EngineKind) -> Result<()> {
+        if gripper.attached_mjcf().is_none() {
+            return Ok(());
+        }
+        let cube = crate::geometry::decomposition::Decomposition {
+            hulls: vec![(0..8).map(|k| [0, 1, 2].map(|axis| if k >> axis & 1 == 1 { 0.01 } else { -0.01 })).collect()],
+        };
+        let mass = crate::geometry::mass::MassProperties { mass: 0.01, com: [0.0; 3], inertia: nalgebra::Matrix3::identity() * 1e-6 };
+        let object = ObjectModel { name: "check", hulls: &cube, mass: &mass, volume: 8e-6, friction: 1.0, visual_mesh_file: None };
+        ObjectWorld::build(&object, protocol, gripper, engine).map(|_| ())
+    }
+
+    /// An attached MJCF gripper's bodies as replays draw them (none for slide fingers).
+    pub fn drawn_hand_bodies(&self) -> Vec<mujoco::drawn::DrawnBody> {
+        match self {
+            ObjectWorld::Mujoco(world) => world.drawn_hand_bodies(),
+            ObjectWorld::Rapier(_) => Vec::new(),
+        }
     }
 
     /// A worker's own engine over this scene.

@@ -457,6 +457,11 @@ impl Engine for RapierEngine {
         [self.finger_state(0), self.finger_state(1)]
     }
 
+    fn hand_body_poses(&self) -> Vec<Pose> {
+        // The neutral scene has slide fingers only (MJCF grippers are refused on this engine).
+        Vec::new()
+    }
+
     fn contacts(&self) -> Vec<HandContact> {
         let dt = self.world.integration_parameters.dt;
         // rapier has no torsional friction: reported as 0.

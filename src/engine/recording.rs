@@ -59,6 +59,10 @@ impl Engine for Recording<'_> {
         self.inner.fingers()
     }
 
+    fn hand_body_poses(&self) -> Vec<Pose> {
+        self.inner.hand_body_poses()
+    }
+
     fn contacts(&self) -> Vec<HandContact> {
         self.inner.contacts()
     }

@@ -36,7 +36,42 @@ pub fn export_scene(request: &SceneRequest, protocol: &Protocol, gripper: &Gripp
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     object.mesh.write_obj(&out.join("object.obj"))?;
     let xml = scene_xml(&object.model(Some("object.obj")), protocol, gripper, &pose);
+    let xml = match gripper.attached_mjcf() {
+        Some(mjcf) => {
+            let xml = crate::engine::mujoco::attach::scene_with_gripper_xml(&xml, mjcf, protocol, out)?;
+            copy_named_files(&xml, mjcf.mjcf.parent().unwrap_or(Path::new(".")), out)?;
+            xml
+        }
+        None => xml,
+    };
     let path = out.join("scene.xml");
     std::fs::write(&path, xml).with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(path)
+}
+
+/// Copies beside the scene the files it names (`file="…"`, as MuJoCo writes an attached MJCF
+/// gripper's meshes: by file name) that are not there yet, found under `source` (the gripper's
+/// MJCF folder), so that the folder opens anywhere.
+fn copy_named_files(xml: &str, source: &Path, out: &Path) -> Result<()> {
+    let mut found = std::collections::BTreeMap::new();
+    let mut folders = vec![source.to_path_buf()];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).with_context(|| format!("{}: cannot list", folder.display()))? {
+            let path = entry?.path();
+            if path.is_dir() {
+                folders.push(path);
+            } else {
+                found.entry(path.file_name().unwrap_or_default().to_os_string()).or_insert(path);
+            }
+        }
+    }
+    for name in xml.split(" file=\"").skip(1).filter_map(|rest| rest.split('"').next()) {
+        let target = out.join(name);
+        if target.exists() {
+            continue;
+        }
+        let Some(from) = found.get(std::ffi::OsStr::new(name)) else { bail!("{name}: the scene names this file, and it is not under {}", source.display()) };
+        std::fs::copy(from, &target).with_context(|| format!("{}: cannot copy to {}", from.display(), target.display()))?;
+    }
+    Ok(())
 }

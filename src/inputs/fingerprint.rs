@@ -25,6 +25,8 @@ pub enum InputRole {
     Convention,
     GripperSpec,
     GripperUrdf,
+    /// An MJCF gripper's model (its interface file is the `gripper_spec`).
+    GripperMjcf,
 }
 
 impl InputRole {
@@ -37,6 +39,7 @@ impl InputRole {
             InputRole::Convention => "convention file",
             InputRole::GripperSpec => "gripper spec",
             InputRole::GripperUrdf => "gripper URDF",
+            InputRole::GripperMjcf => "gripper MJCF",
         }
     }
 }

@@ -15,6 +15,7 @@ use serde_json::json;
 
 use crate::batch::grasp_seed;
 use crate::batch::resume::RunSettings;
+use crate::engine::mujoco::drawn::DrawnBody;
 use crate::geometry::cache::HullCache;
 use crate::geometry::decomposition::{Decomposer, Isolation};
 use crate::geometry::mesh::TriMesh;
@@ -90,7 +91,10 @@ pub fn replay(request: &ReplayRequest, worker: &Isolation) -> Result<Replayed> {
             verdict(record.success, &record.failed_stage)
         );
     }
-    let parts = parts(&object.mesh, &gripper, open_width, &frames);
+    let parts = match world.drawn_hand_bodies() {
+        bodies if bodies.is_empty() => parts(&object.mesh, &gripper, open_width, &frames),
+        bodies => mechanism_parts(&object.mesh, bodies, &frames),
+    };
     let times: Vec<f64> = frames.iter().map(|f| f.time).collect();
     let extras = json!({ "mjgrasp": {
         "object": stem,
@@ -165,12 +169,40 @@ fn stage_spans(protocol: &Protocol, frames: &[Frame]) -> Vec<serde_json::Value> 
 /// A box of the open hand: centre and half size in the hand frame.
 type HandBox = ([f64; 3], [f64; 3]);
 
+/// The object part, posed by its frame in each frame.
+fn object_part(object_mesh: &TriMesh, frames: &[Frame]) -> Part {
+    Part {
+        name: "object".into(),
+        mesh: object_mesh.clone(),
+        colour: [0.90, 0.55, 0.20, 1.0],
+        parent: None,
+        poses: frames.iter().map(|f| gltf_pose(&f.object)).collect(),
+    }
+}
+
+fn gltf_pose(p: &Pose) -> ([f32; 3], [f32; 4]) {
+    let (t, q) = (p.translation.vector, p.rotation.coords);
+    ([t.x as f32, t.y as f32, t.z as f32], [q.x as f32, q.y as f32, q.z as f32, q.w as f32])
+}
+
+/// The object and an MJCF gripper's bodies, each posed as the simulation moved it: the first
+/// body with a surface carries the hand's pose, the others move relative to it.
+fn mechanism_parts(object_mesh: &TriMesh, bodies: Vec<DrawnBody>, frames: &[Frame]) -> Vec<Part> {
+    let drawn: Vec<(usize, DrawnBody)> = bodies.into_iter().enumerate().filter(|(_, b)| !b.mesh.triangles.is_empty()).collect();
+    let Some(&(anchor, _)) = drawn.first() else { return vec![object_part(object_mesh, frames)] };
+    let mut parts = vec![object_part(object_mesh, frames)];
+    for (k, body) in drawn {
+        let (parent, poses) = match k == anchor {
+            true => (None, frames.iter().map(|f| gltf_pose(&(f.hand * f.bodies[k]))).collect()),
+            false => (Some(1), frames.iter().map(|f| gltf_pose(&(f.bodies[anchor].inverse() * f.bodies[k]))).collect()),
+        };
+        parts.push(Part { name: body.name, mesh: body.mesh, colour: [0.35, 0.35, 0.38, 1.0], parent, poses });
+    }
+    parts
+}
+
 /// The object, the palm and the two fingers (children of the palm, sliding along their axes).
 fn parts(object_mesh: &TriMesh, gripper: &Gripper, open_width: f64, frames: &[Frame]) -> Vec<Part> {
-    let pose = |p: &Pose| {
-        let (t, q) = (p.translation.vector, p.rotation.coords);
-        ([t.x as f32, t.y as f32, t.z as f32], [q.x as f32, q.y as f32, q.z as f32, q.w as f32])
-    };
     let boxes = gripper.open_hand_boxes();
     let side = |keep: &dyn Fn(&HandBox) -> bool| TriMesh::boxes(boxes.iter().filter(|b| keep(b)));
     // The left finger's joint opens along +x, the right one's along −x (the shared MJCF shape).
@@ -178,19 +210,13 @@ fn parts(object_mesh: &TriMesh, gripper: &Gripper, open_width: f64, frames: &[Fr
         frames.iter().map(|f| ([(sign * (f.fingers[i] - open_width)) as f32, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])).collect()
     };
     vec![
-        Part {
-            name: "object".into(),
-            mesh: object_mesh.clone(),
-            colour: [0.90, 0.55, 0.20, 1.0],
-            parent: None,
-            poses: frames.iter().map(|f| pose(&f.object)).collect(),
-        },
+        object_part(object_mesh, frames),
         Part {
             name: "hand".into(),
             mesh: side(&|(c, h)| c[0] - h[0] <= 0.0 && 0.0 <= c[0] + h[0]),
             colour: [0.75, 0.75, 0.78, 1.0],
             parent: None,
-            poses: frames.iter().map(|f| pose(&f.hand)).collect(),
+            poses: frames.iter().map(|f| gltf_pose(&f.hand)).collect(),
         },
         Part { name: "finger_left".into(), mesh: side(&|(c, h)| c[0] - h[0] > 0.0), colour: [0.25, 0.25, 0.28, 1.0], parent: Some(1), poses: finger(0, 1.0) },
         Part { name: "finger_right".into(), mesh: side(&|(c, h)| c[0] + h[0] < 0.0), colour: [0.25, 0.25, 0.28, 1.0], parent: Some(1), poses: finger(1, -1.0) },

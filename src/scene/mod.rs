@@ -1,4 +1,5 @@
-//! MJCF scene generation: the hand (a bundled gripper of `mjcf/` or a URDF one, [`gripper`]), a
+//! MJCF scene generation: the hand (a bundled gripper of `mjcf/` or a URDF one, [`gripper`]; an
+//! MJCF gripper is attached into it when the scene is compiled, `engine::mujoco::attach`), a
 //! mocap target it is welded to, and the object as a free body made of its convex parts.
 //!
 //! World frame = the object's scaled mesh frame at the start of a trial, so grasp poses from
@@ -101,12 +102,16 @@ pub fn scene_xml(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, h
         target = names::TARGET,
         w0 = p.weld_solref[0],
         w1 = p.weld_solref[1],
-        actuators = finger_actuators(protocol),
+        actuators = finger_actuators(protocol, gripper),
     );
     xml
 }
 
-fn finger_actuators(protocol: &Protocol) -> String {
+/// The slide fingers' actuators; none for an MJCF gripper, which brings its own.
+fn finger_actuators(protocol: &Protocol, gripper: &Gripper) -> String {
+    if gripper.attached_mjcf().is_some() {
+        return String::new();
+    }
     let fmax = protocol.physics.max_finger_force;
     [names::FINGER_LEFT, names::FINGER_RIGHT]
         .iter()

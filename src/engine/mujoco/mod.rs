@@ -3,6 +3,8 @@
 //! the fingers are slide joints driven by the protocol's actuators; gravity acts on the object
 //! only, through `xfrc_applied` (crate::scene). [`neutral`] reads the scene for other engines.
 
+pub mod attach;
+pub mod drawn;
 pub mod neutral;
 
 use std::sync::Arc;
@@ -15,6 +17,8 @@ use nalgebra::{Point3, Vector3};
 
 use super::{Command, DIVERGING_SPEED, Engine, FingerState, HandContact, HandPart, Layout};
 use crate::geometry::pose::{Pose, mj_quat, pose_from_mj};
+use crate::protocol::Protocol;
+use crate::scene::gripper::Gripper;
 use crate::scene::names;
 
 /// Where things live in the compiled model.
@@ -22,14 +26,47 @@ use crate::scene::names;
 pub struct Ids {
     pub hand_body: usize,
     pub object_body: usize,
-    pub finger_bodies: [usize; 2],
-    pub finger_joints: [usize; 2],
     pub hand_qpos: usize,
     pub object_qpos: usize,
-    pub finger_qpos: [usize; 2],
-    pub finger_dof: [usize; 2],
-    pub actuators: [usize; 2],
     pub mocap: usize,
+    pub fingers: FingerIds,
+}
+
+/// How the fingers move and are driven.
+#[derive(Debug, Clone)]
+pub enum FingerIds {
+    /// Two fingers on slide joints whose value is each finger's opening, one actuator each.
+    Slides(SlideIds),
+    /// An attached MJCF gripper ([`attach`]): pads moved by its own mechanism, one actuator.
+    Mechanism(Box<MechanismIds>),
+}
+
+#[derive(Debug, Clone)]
+pub struct SlideIds {
+    pub bodies: [usize; 2],
+    pub joints: [usize; 2],
+    pub qpos: [usize; 2],
+    pub dof: [usize; 2],
+    pub actuators: [usize; 2],
+}
+
+/// An MJCF gripper's pads and the actuator that closes them.
+#[derive(Debug, Clone)]
+pub struct MechanismIds {
+    /// Pad geoms of finger 0 (+x) and finger 1 (−x).
+    pub pads: [Vec<usize>; 2],
+    pub actuator: usize,
+    /// Controls of the open and the closed hand (position drive).
+    pub open_ctrl: f64,
+    pub closed_ctrl: f64,
+    /// Pad normal force per unit of actuator force.
+    pub pad_force_per_unit: f64,
+    /// Whether the actuator is a force motor (the protocol's `motor` drive) or the gripper's own
+    /// servo, its force capped at the grip force.
+    pub motor: bool,
+    pub stroke: f64,
+    /// Every body of the gripper below the hand body (replays draw them).
+    pub bodies: Vec<usize>,
 }
 
 /// A worker's simulation state over a shared model.
@@ -43,15 +80,39 @@ pub struct World {
 }
 
 impl World {
+    /// The compiled scene of `xml` (from [`crate::scene::scene_xml`]), with an MJCF gripper
+    /// attached into its hand body.
+    pub fn compile(xml: &str, gripper: &Gripper, protocol: &Protocol) -> Result<Self> {
+        match gripper.attached_mjcf() {
+            None => World::from_xml(xml),
+            Some(mjcf) => {
+                keep_mujoco_messages_on_the_console();
+                let (model, mechanism) = attach::compile(xml, mjcf, protocol)?;
+                let world = World::from_model(model, Some(mechanism))?;
+                attach::check_stroke(&world, mjcf)?;
+                Ok(world)
+            }
+        }
+    }
+
+    /// A scene with a bundled or URDF gripper, compiled from its MJCF text.
     pub fn from_xml(xml: &str) -> Result<Self> {
         keep_mujoco_messages_on_the_console();
         let model = MjModel::from_xml_string(xml).map_err(|e| anyhow!("MuJoCo rejected the scene: {e}"))?;
-        let ids = Ids::find(&model)?;
+        World::from_model(model, None)
+    }
+
+    fn from_model(model: MjModel, mechanism: Option<MechanismIds>) -> Result<Self> {
+        let ids = Ids::find(&model, mechanism)?;
         let tcp_site = model.name_to_id(MjtObjBase::mjOBJ_SITE, names::TCP_SITE).ok_or_else(|| anyhow!("scene has no site named {}", names::TCP_SITE))?;
         let tcp = model.site_pos()[tcp_site];
+        let open_width = match &ids.fingers {
+            FingerIds::Slides(slides) => model.jnt_range()[slides.joints[0]][1],
+            FingerIds::Mechanism(m) => m.stroke,
+        };
         let layout = Layout {
             tcp: Vector3::new(tcp[0], tcp[1], tcp[2]),
-            open_width: model.jnt_range()[ids.finger_joints[0]][1],
+            open_width,
             object_mass: model.body_mass()[ids.object_body],
             object_radius: bounding_radius(&model, ids.object_body),
         };
@@ -63,7 +124,7 @@ impl World {
     }
 
     pub fn instance(&self) -> MujocoEngine {
-        MujocoEngine { data: self.new_data(), ids: self.ids.clone(), layout: self.layout.clone() }
+        MujocoEngine { data: self.new_data(), ids: self.ids.clone(), layout: self.layout.clone(), pads: [FingerState::default(); 2] }
     }
 }
 
@@ -89,7 +150,7 @@ pub fn release_freed_memory() {
 }
 
 impl Ids {
-    fn find(model: &MjModel) -> Result<Self> {
+    fn find(model: &MjModel, mechanism: Option<MechanismIds>) -> Result<Self> {
         let id = |kind: MjtObjBase, name: &str| model.name_to_id(kind, name).ok_or_else(|| anyhow!("scene has no {kind:?} named {name}"));
         let body = |name| id(MjtObjBase::mjOBJ_BODY, name);
         let joint = |name| id(MjtObjBase::mjOBJ_JOINT, name);
@@ -97,19 +158,27 @@ impl Ids {
         let dof = |j: usize| model.jnt_dofadr()[j] as usize;
         let hand_free = joint("hand_free")?;
         let object_free = joint("object_free")?;
-        let fingers = [joint(names::FINGER_LEFT)?, joint(names::FINGER_RIGHT)?];
         let target = body(names::TARGET)?;
+        let fingers = match mechanism {
+            Some(m) => FingerIds::Mechanism(Box::new(m)),
+            None => {
+                let joints = [joint(names::FINGER_LEFT)?, joint(names::FINGER_RIGHT)?];
+                FingerIds::Slides(SlideIds {
+                    bodies: [body(names::FINGER_LEFT)?, body(names::FINGER_RIGHT)?],
+                    joints,
+                    qpos: joints.map(qpos),
+                    dof: joints.map(dof),
+                    actuators: [id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_LEFT)?, id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_RIGHT)?],
+                })
+            }
+        };
         Ok(Self {
             hand_body: body(names::HAND)?,
             object_body: body(names::OBJECT)?,
-            finger_bodies: [body(names::FINGER_LEFT)?, body(names::FINGER_RIGHT)?],
-            finger_joints: fingers,
             hand_qpos: qpos(hand_free),
             object_qpos: qpos(object_free),
-            finger_qpos: fingers.map(qpos),
-            finger_dof: fingers.map(dof),
-            actuators: [id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_LEFT)?, id(MjtObjBase::mjOBJ_ACTUATOR, names::FINGER_RIGHT)?],
             mocap: model.body_mocapid()[target] as usize,
+            fingers,
         })
     }
 }
@@ -140,6 +209,8 @@ pub struct MujocoEngine {
     data: Data,
     ids: Ids,
     layout: Layout,
+    /// An MJCF gripper's pad openings and their speeds, updated each step.
+    pads: [FingerState; 2],
 }
 
 impl MujocoEngine {
@@ -147,23 +218,70 @@ impl MujocoEngine {
         pose_from_mj(&self.data.xpos()[body], &self.data.xquat()[body])
     }
 
-    /// Which hand part a body is, if it is one.
-    fn hand_part(&self, body: usize) -> Option<HandPart> {
-        if body == self.ids.hand_body {
-            return Some(HandPart::Palm);
+    /// Which hand part a geom is, if it is one: a finger's body or pad, else any body of the hand.
+    fn hand_part(&self, geom: usize) -> Option<HandPart> {
+        let model = self.data.model();
+        let body = model.geom_bodyid()[geom] as usize;
+        let finger = match &self.ids.fingers {
+            FingerIds::Slides(slides) => slides.bodies.iter().position(|&f| f == body),
+            FingerIds::Mechanism(m) => m.pads.iter().position(|pads| pads.contains(&geom)),
+        };
+        match finger {
+            Some(i) => Some(HandPart::Finger(i)),
+            None => (model.body_rootid()[body] as usize == self.ids.hand_body).then_some(HandPart::Palm),
         }
-        self.ids.finger_bodies.iter().position(|&f| f == body).map(HandPart::Finger)
     }
 
     /// The hand part and object side of each hand–object contact, by contact index.
     fn hand_object_contacts(&self) -> impl Iterator<Item = (usize, HandPart, usize)> + '_ {
         let geom_body = self.data.model().geom_bodyid();
         self.data.contact().iter().enumerate().filter_map(move |(i, c)| {
-            let bodies = [geom_body[c.geom[0] as usize] as usize, geom_body[c.geom[1] as usize] as usize];
-            let object_side = bodies.iter().position(|&b| b == self.ids.object_body)?;
-            let part = self.hand_part(bodies[1 - object_side])?;
+            let geoms = [c.geom[0] as usize, c.geom[1] as usize];
+            let object_side = geoms.iter().position(|&g| geom_body[g] as usize == self.ids.object_body)?;
+            let part = self.hand_part(geoms[1 - object_side])?;
             Some((i, part, object_side))
         })
+    }
+
+    /// An MJCF gripper's pad openings now: each finger's distance from the grasp frame's y–z plane
+    /// to its pads' innermost face (the pads' bounding boxes, turned into the hand frame).
+    fn pad_openings(&self, pads: &[Vec<usize>; 2]) -> [f64; 2] {
+        let hand = self.body_pose(self.ids.hand_body);
+        let (positions, orientations, boxes) = (self.data.geom_xpos(), self.data.geom_xmat(), self.data.model().geom_aabb());
+        [0, 1].map(|i| {
+            let side = if i == 0 { 1.0 } else { -1.0 };
+            pads[i]
+                .iter()
+                .map(|&g| {
+                    let to_hand = hand.rotation.inverse().to_rotation_matrix();
+                    let rotation = to_hand * nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_row_slice(&orientations[g]));
+                    let aabb = boxes[g];
+                    let centre = hand.inverse_transform_point(&Point3::from(positions[g])) + rotation * Vector3::new(aabb[0], aabb[1], aabb[2]);
+                    let reach = (0..3).map(|j| rotation[(0, j)].abs() * aabb[3 + j]).sum::<f64>();
+                    side * centre.x - reach
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+    }
+
+    /// Updates the pad openings and their speeds after `dt` seconds (0 at a reset).
+    fn track_pads(&mut self, dt: f64) {
+        let FingerIds::Mechanism(m) = &self.ids.fingers else { return };
+        let now = self.pad_openings(&m.pads);
+        self.pads = [0, 1].map(|i| FingerState { opening: now[i], speed: if dt > 0.0 { (now[i] - self.pads[i].opening) / dt } else { 0.0 } });
+    }
+
+    /// The control of an MJCF gripper's actuator for a command's finger values: a closing force
+    /// (motor drive) or a target opening (position drive), the mean of the two fingers'.
+    fn mechanism_ctrl(m: &MechanismIds, fingers: [f64; 2]) -> f64 {
+        let value = (fingers[0] + fingers[1]) / 2.0;
+        let closing = (m.closed_ctrl - m.open_ctrl).signum();
+        if m.motor {
+            // A finger value is a force that opens it: the actuator gets the closing force.
+            closing * -value / m.pad_force_per_unit
+        } else {
+            m.closed_ctrl + (m.open_ctrl - m.closed_ctrl) * (value / m.stroke).clamp(0.0, 1.0)
+        }
     }
 }
 
@@ -180,12 +298,15 @@ impl Engine for MujocoEngine {
         let qpos = self.data.qpos_mut();
         qpos[ids.hand_qpos..ids.hand_qpos + 3].copy_from_slice(&[t.x, t.y, t.z]);
         qpos[ids.hand_qpos + 3..ids.hand_qpos + 7].copy_from_slice(&q);
-        for &adr in &ids.finger_qpos {
-            qpos[adr] = self.layout.open_width;
+        match &ids.fingers {
+            FingerIds::Slides(slides) => slides.qpos.iter().for_each(|&adr| qpos[adr] = self.layout.open_width),
+            // The MJCF's own reference pose (qpos0), which the interface's stroke was checked on.
+            FingerIds::Mechanism(m) => self.data.ctrl_mut()[m.actuator] = if m.motor { 0.0 } else { m.open_ctrl },
         }
         self.data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
         self.data.mocap_quat_mut()[ids.mocap] = q;
         self.data.forward();
+        self.track_pads(0.0);
     }
 
     fn command(&mut self, command: &Command) {
@@ -194,8 +315,9 @@ impl Engine for MujocoEngine {
         self.data.mocap_pos_mut()[ids.mocap] = [t.x, t.y, t.z];
         self.data.mocap_quat_mut()[ids.mocap] = mj_quat(&command.hand_target.rotation);
         let ctrl = self.data.ctrl_mut();
-        for i in 0..2 {
-            ctrl[ids.actuators[i]] = command.fingers[i];
+        match &ids.fingers {
+            FingerIds::Slides(slides) => (0..2).for_each(|i| ctrl[slides.actuators[i]] = command.fingers[i]),
+            FingerIds::Mechanism(m) => ctrl[m.actuator] = MujocoEngine::mechanism_ctrl(m, command.fingers),
         }
         let f = command.object_force;
         self.data.xfrc_applied_mut()[ids.object_body] = [f.x, f.y, f.z, 0.0, 0.0, 0.0];
@@ -203,6 +325,7 @@ impl Engine for MujocoEngine {
 
     fn step(&mut self) {
         self.data.step();
+        self.track_pads(self.data.model().opt().timestep);
     }
 
     fn hand_pose(&self) -> Pose {
@@ -218,8 +341,19 @@ impl Engine for MujocoEngine {
     }
 
     fn fingers(&self) -> [FingerState; 2] {
-        let (q, v) = (self.data.qpos(), self.data.qvel());
-        [0, 1].map(|i| FingerState { opening: q[self.ids.finger_qpos[i]], speed: v[self.ids.finger_dof[i]] })
+        match &self.ids.fingers {
+            FingerIds::Slides(slides) => {
+                let (q, v) = (self.data.qpos(), self.data.qvel());
+                [0, 1].map(|i| FingerState { opening: q[slides.qpos[i]], speed: v[slides.dof[i]] })
+            }
+            FingerIds::Mechanism(_) => self.pads,
+        }
+    }
+
+    fn hand_body_poses(&self) -> Vec<Pose> {
+        let FingerIds::Mechanism(m) = &self.ids.fingers else { return Vec::new() };
+        let hand = self.body_pose(self.ids.hand_body).inverse();
+        m.bodies.iter().map(|&b| hand * self.body_pose(b)).collect()
     }
 
     fn contacts(&self) -> Vec<HandContact> {

@@ -7,16 +7,19 @@
 use anyhow::{Result, bail};
 use mujoco_rs::prelude::*;
 
-use super::World;
+use super::{FingerIds, World};
 use crate::scene::neutral::{Body, Finger, Inertial, LocalPose, NeutralScene, Shape, ShapeKind};
 
 /// The scene of `world`'s compiled model.
 pub fn neutral_scene(world: &World) -> Result<NeutralScene> {
     let model = &*world.model;
     let ids = &world.ids;
+    let FingerIds::Slides(slides) = &ids.fingers else {
+        bail!("{}", mechanism_lacks(model));
+    };
     let body = |b: usize| read_body(model, b);
     let finger = |i: usize| -> Result<Finger> {
-        let (b, j) = (ids.finger_bodies[i], ids.finger_joints[i]);
+        let (b, j) = (slides.bodies[i], slides.joints[i]);
         if model.jnt_type()[j] != MjtJoint::mjJNT_SLIDE {
             bail!("finger joint {j} is not a slide joint: only slide fingers can be described for another engine");
         }
@@ -93,4 +96,21 @@ fn hull_points(model: &MjModel, mesh: usize) -> Vec<[f64; 3]> {
     let graph = &model.mesh_graph()[graph_start as usize..];
     let hull_vertices = graph[0] as usize;
     graph[2 + hull_vertices..2 + 2 * hull_vertices].iter().map(|&id| as_f64(&vertices[id as usize])).collect()
+}
+
+/// What an MJCF gripper has that the neutral scene (two slide fingers on a free hand) lacks.
+fn mechanism_lacks(model: &MjModel) -> String {
+    let counts = model.ffi();
+    let mut has = vec![format!("{} joints besides the hand's and the object's", counts.njnt - 2)];
+    if counts.neq > 1 {
+        has.push(format!("{} equality constraints closing its linkage", counts.neq - 1));
+    }
+    if counts.ntendon > 0 {
+        has.push(format!("{} tendons", counts.ntendon));
+    }
+    format!(
+        "an MJCF gripper cannot run on this engine: the engine-neutral scene has two fingers on slide joints, and this gripper has {} \
+         (run it with --engine mujoco)",
+        has.join(", ")
+    )
 }

@@ -1,17 +1,23 @@
 //! The hand of a scene, by name or by spec (docs/grippers.md): the bundled parallel-jaw models —
 //! the Franka hand (`mjcf/franka_hand.xml`, in ACRONYM's frame) and the Robotiq 2F-85 and 2F-140
 //! (`mjcf/robotiq_2f85.xml`, `mjcf/robotiq_2f140.xml`, in Robotiq's and GraspGen's base frame) —
-//! or any parallel-jaw gripper described by a URDF and a spec file ([`urdf`]). All share one MJCF
-//! shape: a free `hand` body whose frame is the grasp frame, two fingers on slide joints whose
-//! value is each finger's opening, and a `tcp` site.
+//! or any parallel-jaw gripper described by a URDF and a spec file ([`urdf`]). These share one
+//! MJCF shape: a free `hand` body whose frame is the grasp frame, two fingers on slide joints whose
+//! value is each finger's opening, and a `tcp` site. Any other gripper comes as MJCF with an
+//! interface file ([`mjcf`]; bundled: MuJoCo Menagerie's 2F-85), attached whole under a free
+//! `hand` body with the `tcp` site.
 
+pub mod mjcf;
 pub mod urdf;
+
+use std::borrow::Cow;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
+pub use mjcf::MjcfGripper;
 pub use urdf::UrdfGripper;
 
 use crate::protocol::Protocol;
@@ -96,13 +102,15 @@ impl Named {
 pub enum Gripper {
     Named(Named),
     Urdf(UrdfGripper),
+    Mjcf(MjcfGripper),
 }
 
 /// What reports record about the gripper.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GripperInfo {
     pub name: String,
-    /// The spec file of a URDF gripper; null for a bundled model.
+    /// The spec file of a URDF gripper or the interface file of an MJCF one; null for a bundled
+    /// parallel-jaw model.
     pub spec: Option<PathBuf>,
     /// Closing force per finger when the gripper sets it (it replaces the protocol's).
     pub grip_force: Option<f64>,
@@ -165,7 +173,7 @@ impl Gripper {
     /// The gripper a report names (a bundled model's description, or a URDF gripper's spec).
     pub fn from_info(info: &GripperInfo) -> Result<Gripper> {
         if let Some(spec) = &info.spec {
-            return urdf::read_urdf_gripper(spec).map(Gripper::Urdf);
+            return Gripper::from_spec_file(spec);
         }
         match MODELS.iter().find(|(_, m)| m.description == info.name) {
             Some((named, _)) => Ok(Gripper::Named(*named)),
@@ -173,17 +181,31 @@ impl Gripper {
         }
     }
 
-    /// A bundled model's name, or a spec file (`.json`) naming a URDF.
+    /// A bundled model's name, `mjcf:` and an MJCF gripper, or a spec file (`.json`) naming a URDF.
     pub fn from_arg(text: &str) -> Result<Gripper> {
         if let Some(named) = Named::find(text) {
             return Ok(Gripper::Named(named));
         }
+        if text.trim().eq_ignore_ascii_case(mjcf::MENAGERIE_2F85) {
+            return MjcfGripper::menagerie_2f85().map(Gripper::Mjcf);
+        }
+        if let Some(path) = mjcf::interface_arg(text) {
+            return mjcf::from_arg(path).map(Gripper::Mjcf);
+        }
         let path = Path::new(text);
         if path.extension().is_some_and(|e| e == "json") || path.is_file() {
-            return urdf::read_urdf_gripper(path).map(Gripper::Urdf);
+            return Gripper::from_spec_file(path);
         }
-        let names: Vec<&str> = MODELS.iter().map(|(_, m)| m.name).collect();
-        bail!("{text}: not a bundled gripper ({}) nor a gripper spec file (.json)", names.join(", "))
+        let names: Vec<&str> = MODELS.iter().map(|(_, m)| m.name).chain([mjcf::MENAGERIE_2F85]).collect();
+        bail!("{text}: not a bundled gripper ({}), an MJCF gripper (mjcf:FILE) nor a gripper spec file (.json)", names.join(", "))
+    }
+
+    /// The gripper a spec file describes: an MJCF gripper's interface, or a URDF gripper's spec.
+    fn from_spec_file(path: &Path) -> Result<Gripper> {
+        if MjcfGripper::is_interface(path) {
+            return MjcfGripper::read(path).map(Gripper::Mjcf);
+        }
+        urdf::read_urdf_gripper(path).map(Gripper::Urdf)
     }
 
     /// The name grasp files are matched against: a bundled model's, or the spec's `name`.
@@ -191,6 +213,7 @@ impl Gripper {
         match self {
             Gripper::Named(n) => n.model().name,
             Gripper::Urdf(g) => &g.name,
+            Gripper::Mjcf(g) => &g.name,
         }
     }
 
@@ -198,6 +221,7 @@ impl Gripper {
     pub fn answers_to(&self, name: &str) -> bool {
         match (self, Named::find(name)) {
             (Gripper::Named(n), Some(m)) => *n == m,
+            (Gripper::Mjcf(g), _) if g.answers_to.iter().any(|a| a.eq_ignore_ascii_case(name.trim())) => true,
             _ => self.name().eq_ignore_ascii_case(name.trim()),
         }
     }
@@ -208,6 +232,7 @@ impl Gripper {
         match self {
             Gripper::Named(n) => n.model().fingertip_depth,
             Gripper::Urdf(g) => g.tcp_depth,
+            Gripper::Mjcf(g) => g.tcp[2],
         }
     }
 
@@ -216,32 +241,43 @@ impl Gripper {
         match self {
             Gripper::Named(n) => n.model().stroke,
             Gripper::Urdf(g) => g.stroke,
+            Gripper::Mjcf(g) => g.stroke,
         }
     }
 
-    /// The published grip force range per finger, for a bundled model.
+    /// The published grip force range per finger, for a bundled model or an MJCF one that says it.
     pub fn force_range(&self) -> Option<[f64; 2]> {
         match self {
             Gripper::Named(n) => Some(n.model().force_range),
             Gripper::Urdf(_) => None,
+            Gripper::Mjcf(g) => g.force_range,
         }
     }
 
-    /// The hand body, `@…@` tokens still in place.
-    pub fn body_template(&self) -> &str {
+    /// The hand body, `@…@` tokens still in place (an MJCF gripper's is the body it is attached to).
+    pub fn body_template(&self) -> Cow<'_, str> {
         match self {
             Gripper::Named(n) => {
                 let template = n.model().template;
-                template.split_once("-->").map_or(template, |(_, body)| body)
+                Cow::Borrowed(template.split_once("-->").map_or(template, |(_, body)| body))
             }
-            Gripper::Urdf(g) => &g.body,
+            Gripper::Urdf(g) => Cow::Borrowed(&g.body),
+            Gripper::Mjcf(g) => Cow::Owned(g.hand_body()),
         }
     }
 
     pub fn assets(&self) -> &str {
         match self {
-            Gripper::Named(_) => "",
+            Gripper::Named(_) | Gripper::Mjcf(_) => "",
             Gripper::Urdf(g) => &g.assets,
+        }
+    }
+
+    /// The MJCF gripper to attach into the scene's hand body, if this is one.
+    pub fn attached_mjcf(&self) -> Option<&MjcfGripper> {
+        match self {
+            Gripper::Mjcf(g) => Some(g),
+            _ => None,
         }
     }
 
@@ -249,16 +285,19 @@ impl Gripper {
         let (name, spec, grip_force) = match self {
             Gripper::Named(n) => (n.model().description.into(), None, None),
             Gripper::Urdf(g) => (g.name.clone(), Some(g.spec.clone()), Some(g.grip_force)),
+            Gripper::Mjcf(g) => (g.name.clone(), Some(g.interface.clone()), None),
         };
         GripperInfo { name, spec, grip_force, chosen_by: None, force_range: self.force_range(), labels_for: None }
     }
 
-    /// The files a URDF gripper was read from (spec, URDF); none for a bundled model.
+    /// The files a URDF or MJCF gripper was read from (spec or interface, then the model); none
+    /// for a bundled parallel-jaw model.
     pub fn files(&self) -> Vec<(crate::inputs::fingerprint::InputRole, PathBuf)> {
         use crate::inputs::fingerprint::InputRole;
         match self {
             Gripper::Named(_) => Vec::new(),
             Gripper::Urdf(g) => vec![(InputRole::GripperSpec, g.spec.clone()), (InputRole::GripperUrdf, g.urdf.clone())],
+            Gripper::Mjcf(g) => vec![(InputRole::GripperSpec, g.interface.clone()), (InputRole::GripperMjcf, g.mjcf.clone())],
         }
     }
 
@@ -273,7 +312,8 @@ impl Gripper {
             let value = &line[start..start + line[start..].find('"').expect("attribute is closed")];
             value.split_whitespace().map(|v| v.parse().expect("numeric attribute")).collect()
         };
-        let geoms = self.body_template().lines().filter(|line| line.contains("<geom") && !line.contains("euler="));
+        let template = self.body_template();
+        let geoms = template.lines().filter(|line| line.contains("<geom") && !line.contains("euler="));
         geoms
             .filter_map(|line| {
                 if line.contains("type=\"box\"") {
@@ -301,7 +341,7 @@ mod tests {
         assert!(Gripper::Named(Named::Robotiq2f85).answers_to("robotiq_2f_85"));
         assert!(!Gripper::Named(Named::Robotiq2f85).answers_to("robotiq_2f_140"));
         let e = Gripper::from_arg("robotiq-3f").unwrap_err().to_string();
-        assert!(e.contains("robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140)"), "{e}");
+        assert!(e.contains("robotiq-3f: not a bundled gripper (franka, robotiq-2f-85, robotiq-2f-140, menagerie-robotiq-2f-85)"), "{e}");
     }
 
     #[test]

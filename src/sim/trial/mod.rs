@@ -86,6 +86,8 @@ pub struct Frame {
     pub object: Pose,
     /// Each finger's opening, m.
     pub fingers: [f64; 2],
+    /// An MJCF gripper's bodies in the hand frame ([`Engine::hand_body_poses`]).
+    pub bodies: Vec<Pose>,
     /// Contacts of each finger with the object.
     pub contacts: [u32; 2],
 }

@@ -67,6 +67,7 @@ impl Sim<'_, '_> {
             hand: self.hand_pose(),
             object: self.engine.object_frame(),
             fingers: self.engine.fingers().map(|f| f.opening),
+            bodies: self.engine.hand_body_poses(),
             contacts: self.finger_contacts(),
         };
         if let Some((_, frames)) = &mut self.trace {

@@ -1,0 +1,224 @@
+//! A gripper written in MJCF, used as it is. `--gripper mjcf:gripper.xml` reads the interface file
+//! beside it, `gripper.mjgrasp.json`; `--gripper mjcf:interface.json` reads an interface file that
+//! names its MJCF (`"mjcf"`, relative to it). The interface says what the protocol needs and the
+//! MJCF cannot say:
+//! ```json
+//! {"name": "my_gripper", "mjcf": "gripper.xml",
+//!  "mount": {"pos": [0, 0, 0], "quat": [1, 0, 0, 0]},
+//!  "actuator": {"name": "close", "open": 0, "closed": 255, "pad_force_per_unit": 1.0},
+//!  "pads": [["pad_a"], ["pad_b"]], "tcp": [0, 0, 0.15], "stroke": 0.0425,
+//!  "force_range": [20, 235], "answers_to": ["robotiq_2f_85"], "contact": "protocol"}
+//! ```
+//! - `mount`: where the MJCF's world frame sits in the grasp frame (MuJoCo's `pos`, `quat`).
+//! - `actuator`: the one actuator that closes the hand, its control when open and when closed, and
+//!   the normal force each pad presses with per unit of actuator force (the linkage's mechanical
+//!   advantage, docs/grippers.md): "close with F newtons" becomes an actuator force of
+//!   F / `pad_force_per_unit`.
+//! - `pads`: the collision geoms of finger 0 (on the grasp frame's +x side) and of finger 1 (−x);
+//!   only contacts on them are finger contacts. Every other body of the gripper is the palm.
+//! - `contact`: `protocol` gives every colliding geom of the gripper the protocol's contact
+//!   (friction, solref, solimp, condim; priority 0), so that every gripper is judged under the
+//!   same contact model; `model` keeps the MJCF's own.
+//!
+//! The whole MJCF (joints, tendons, equality constraints, actuators, contact exclusions) is
+//! attached into the scene's hand body with MuJoCo's model editing (`mjs_attach`), its names
+//! prefixed with [`PREFIX`] ([`crate::engine::mujoco`] does it); the upstream files are never
+//! edited.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::Deserialize;
+
+/// Prefix of every name of an attached MJCF gripper in the scene.
+pub const PREFIX: &str = "gripper/";
+
+/// An MJCF gripper and what its interface file says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MjcfGripper {
+    pub name: String,
+    /// The interface file (the bundled one's path in the source tree).
+    pub interface: PathBuf,
+    pub mjcf: PathBuf,
+    pub mount: Mount,
+    pub actuator: ActuatorInterface,
+    /// Pad geoms of finger 0 (+x) and finger 1 (−x), names as the MJCF spells them.
+    pub pads: [Vec<String>; 2],
+    /// Where the fingertips meet, in the grasp frame, m.
+    pub tcp: [f64; 3],
+    /// Each finger's opening, m.
+    pub stroke: f64,
+    /// Published grip force range per finger, N.
+    pub force_range: Option<[f64; 2]>,
+    /// Generators' names for the gripper whose frame this one is mounted in.
+    pub answers_to: Vec<String>,
+    pub contact: GripperContact,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mount {
+    #[serde(default)]
+    pub pos: [f64; 3],
+    #[serde(default = "identity_quat")]
+    pub quat: [f64; 4],
+}
+
+fn identity_quat() -> [f64; 4] {
+    [1.0, 0.0, 0.0, 0.0]
+}
+
+impl Default for Mount {
+    fn default() -> Self {
+        Mount { pos: [0.0; 3], quat: identity_quat() }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorInterface {
+    pub name: String,
+    pub open: f64,
+    pub closed: f64,
+    pub pad_force_per_unit: f64,
+}
+
+/// Whose contact parameters the gripper collides with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GripperContact {
+    Protocol,
+    Model,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Interface {
+    name: String,
+    #[serde(default)]
+    mjcf: Option<PathBuf>,
+    #[serde(default)]
+    mount: Mount,
+    actuator: ActuatorInterface,
+    pads: [Vec<String>; 2],
+    tcp: [f64; 3],
+    stroke: f64,
+    #[serde(default)]
+    force_range: Option<[f64; 2]>,
+    #[serde(default)]
+    answers_to: Vec<String>,
+    contact: GripperContact,
+    /// Why the file says what it says (read by people, not by mjgrasp).
+    #[serde(default, rename = "notes")]
+    _notes: Vec<String>,
+}
+
+/// The bundled Menagerie 2F-85's interface, and where its fetched files are.
+pub const MENAGERIE_2F85: &str = "menagerie-robotiq-2f-85";
+const MENAGERIE_2F85_INTERFACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/mjcf/menagerie_robotiq_2f85.json");
+
+impl MjcfGripper {
+    /// Reads an interface file; the MJCF it names must exist (its names are checked when the
+    /// scene is built, against the compiled model).
+    pub fn read(interface: &Path) -> Result<MjcfGripper> {
+        MjcfGripper::read_for(interface, None)
+    }
+
+    /// Reads an interface file for `mjcf` (given beside it), or for the MJCF it names.
+    fn read_for(interface: &Path, beside: Option<&Path>) -> Result<MjcfGripper> {
+        let text = std::fs::read_to_string(interface).with_context(|| format!("{}: cannot read the MJCF gripper's interface file", interface.display()))?;
+        let spec: Interface =
+            serde_json::from_str(&text).with_context(|| format!("{}: not an MJCF gripper interface (docs/grippers.md)", interface.display()))?;
+        let problem = |what: String| anyhow::anyhow!("{}: {what}", interface.display());
+        let mjcf = match (&spec.mjcf, beside) {
+            (Some(named), _) => interface.parent().unwrap_or(Path::new(".")).join(named),
+            (None, Some(xml)) => xml.to_path_buf(),
+            (None, None) => return Err(problem("names no `mjcf` file".into())),
+        };
+        if !mjcf.is_file() {
+            let hint = if spec.name == MENAGERIE_2F85 { " (run scripts/fetch-menagerie.sh)" } else { "" };
+            return Err(problem(format!("its MJCF {} does not exist{hint}", mjcf.display())));
+        }
+        if spec.pads.iter().any(Vec::is_empty) {
+            return Err(problem("each finger needs at least one pad geom (`pads`: [[finger 0's], [finger 1's]])".into()));
+        }
+        let positive = |v: f64| v > 0.0;
+        if !positive(spec.stroke) || !positive(spec.actuator.pad_force_per_unit) || spec.actuator.open == spec.actuator.closed {
+            return Err(problem("`stroke` and `actuator.pad_force_per_unit` must be positive, and `actuator.open` differ from `actuator.closed`".into()));
+        }
+        Ok(MjcfGripper {
+            name: spec.name,
+            interface: interface.to_path_buf(),
+            mjcf,
+            mount: spec.mount,
+            actuator: spec.actuator,
+            pads: spec.pads,
+            tcp: spec.tcp,
+            stroke: spec.stroke,
+            force_range: spec.force_range,
+            answers_to: spec.answers_to,
+            contact: spec.contact,
+        })
+    }
+
+    /// MuJoCo Menagerie's Robotiq 2F-85, from `scripts/fetch-menagerie.sh`'s files.
+    pub fn menagerie_2f85() -> Result<MjcfGripper> {
+        MjcfGripper::read(Path::new(MENAGERIE_2F85_INTERFACE))
+    }
+
+    /// Whether `path` is an MJCF gripper's interface (it names an `mjcf`), not a URDF gripper spec.
+    pub fn is_interface(path: &Path) -> bool {
+        std::fs::read_to_string(path).ok().and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok()).is_some_and(|v| v.get("mjcf").is_some())
+    }
+
+    /// The scene's name of one of the gripper's elements.
+    pub fn scene_name(name: &str) -> String {
+        format!("{PREFIX}{name}")
+    }
+
+    /// The hand body of the scene: a free body in the grasp frame with the `tcp` site and the
+    /// frame the MJCF is attached to.
+    pub(super) fn hand_body(&self) -> String {
+        let [x, y, z] = self.mount.pos;
+        let [qw, qx, qy, qz] = self.mount.quat;
+        let [tx, ty, tz] = self.tcp;
+        format!(
+            r#"<body name="{hand}" pos="@HAND_POS@" quat="@HAND_QUAT@" gravcomp="1">
+  <freejoint name="hand_free"/>
+  <inertial pos="0 0 0" mass="0.05" diaginertia="1e-5 1e-5 1e-5"/>
+  <site name="{tcp}" pos="{tx} {ty} {tz}" size="0.003"/>
+  <frame name="{mount}" pos="{x} {y} {z}" quat="{qw} {qx} {qy} {qz}"/>
+</body>
+"#,
+            hand = super::super::names::HAND,
+            tcp = super::super::names::TCP_SITE,
+            mount = super::super::names::GRIPPER_MOUNT,
+        )
+    }
+
+    /// Refuses a name the interface gives that the MJCF does not have, naming it.
+    pub fn missing(&self, what: &str, name: &str) -> anyhow::Error {
+        anyhow::anyhow!("{}: {what} {name:?} is not in {}", self.interface.display(), self.mjcf.display())
+    }
+}
+
+/// Whether a gripper argument names an interface file: `mjcf:PATH`.
+pub fn interface_arg(text: &str) -> Option<&Path> {
+    text.strip_prefix("mjcf:").map(Path::new)
+}
+
+/// The gripper of `mjcf:PATH`: an MJCF with its interface file beside it, or an interface file.
+pub fn from_arg(path: &Path) -> Result<MjcfGripper> {
+    if path.extension().is_none_or(|e| e != "xml") {
+        return MjcfGripper::read(path);
+    }
+    let interface = path.with_extension("mjgrasp.json");
+    if !interface.is_file() {
+        bail!(
+            "{}: no interface file {} beside it: mjgrasp needs the gripper's actuator, pads, grasp frame and stroke (docs/grippers.md)",
+            path.display(),
+            interface.display()
+        );
+    }
+    MjcfGripper::read_for(&interface, Some(path))
+}
