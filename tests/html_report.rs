@@ -262,3 +262,49 @@ fn the_comparison_page_shows_both_engines_and_draws_a_disagreement_side_by_side(
     eprintln!("canvas {rect:?}: object left {left:.4}, right {right:.4}");
     assert!(left > 0.002 && right > 0.002, "both trials' objects are drawn, side by side: {left} {right}");
 }
+
+/// A lit grey of the MJCF gripper's bodies (0.35): darker than the floor, not the orange object.
+fn grey([r, g, b]: [u8; 3]) -> bool {
+    r.max(g).max(b) < 170 && r.abs_diff(b) < 20 && r.abs_diff(g) < 20
+}
+
+#[test]
+fn the_report_page_draws_a_menagerie_2f85_replay_with_its_linkage() {
+    let Some(browser) = chromium() else {
+        eprintln!("skipped: chromium-headless-shell not installed");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let dataset = demo_dataset(dir.path(), 2);
+    let run = dir.path().join("run");
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let args = [
+        "eval",
+        "--dataset",
+        &s(&dataset),
+        "--gripper",
+        "menagerie-robotiq-2f-85",
+        "--force-gripper",
+        "--out",
+        &s(&run),
+        "--quiet",
+        "--html",
+        "--replays",
+        "1",
+    ];
+    let done = mjgrasp(&args);
+    assert_eq!(done.status.code(), Some(0), "{}", stderr(&done));
+    assert!(String::from_utf8_lossy(&done.stdout).contains("1 replay)"), "{}", String::from_utf8_lossy(&done.stdout));
+    let page = run.join("report.html");
+    let (dom, log) = browse_in(&browser, &page, "replay=0", "--dump-dom", "1280,2000");
+    assert_eq!(html_attribute(&dom, "data-errors").as_deref(), Some("0"), "page errors: {log}");
+    assert!(html_attribute(&dom, "data-viewer").is_some_and(|v| v.starts_with("drawn:")), "{log}");
+    let (shot, empty) = (dir.path().join("menagerie.png"), dir.path().join("empty.png"));
+    browse_in(&browser, &page, "replay=0", &format!("--screenshot={}", shot.display()), "1280,2000");
+    browse_in(&browser, &page, "replay=none", &format!("--screenshot={}", empty.display()), "1280,2000");
+    let (shot, empty) = (read_png(&shot), read_png(&empty));
+    let canvas = background_box(&empty);
+    let gripper = share(&shot, canvas, grey);
+    eprintln!("canvas {canvas:?}: gripper {gripper:.4}, empty {:.4}", share(&empty, canvas, grey));
+    assert!(gripper > 0.01 && gripper > 10.0 * share(&empty, canvas, grey), "the Menagerie 2F-85's bodies are drawn: {gripper}");
+}

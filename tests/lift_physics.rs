@@ -10,7 +10,7 @@ use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
 use mjgrasp::protocol::{FailedAt, Phase, Protocol, Stage, StageId};
 use mjgrasp::scene::ObjectModel;
-use mjgrasp::scene::gripper::{Gripper, Named};
+use mjgrasp::scene::gripper::Gripper;
 use mjgrasp::sim::trial::{TrialOutcome, run_trial};
 use nalgebra::{Matrix3, Vector3};
 
@@ -66,12 +66,11 @@ fn boundary(friction: f64, grip_force: f64, gripper: &Gripper, engine: EngineKin
 }
 
 /// The Franka at two settings; each Robotiq at a grip force inside its published range.
-const SLIP_CASES: [(Named, f64, f64); 4] =
-    [(Named::Franka, 0.5, 10.0), (Named::Franka, 1.0, 5.0), (Named::Robotiq2f85, 0.5, 20.0), (Named::Robotiq2f140, 0.5, 20.0)];
+const SLIP_CASES: [(&str, f64, f64); 4] = [("franka", 0.5, 10.0), ("franka", 1.0, 5.0), ("robotiq-2f-85", 0.5, 20.0), ("robotiq-2f-140", 0.5, 20.0)];
 
-fn slip_boundary_within_five_percent(engine: EngineKind) {
-    for (named, friction, force) in SLIP_CASES {
-        let gripper = Gripper::Named(named);
+fn slip_boundary_within_five_percent(engine: EngineKind, cases: &[(&str, f64, f64)]) {
+    for &(name, friction, force) in cases {
+        let gripper = Gripper::from_arg(name).unwrap();
         let predicted = 2.0 * friction * force / 9.81;
         let simulated = boundary(friction, force, &gripper, engine);
         let error = (simulated / predicted - 1.0).abs();
@@ -82,12 +81,28 @@ fn slip_boundary_within_five_percent(engine: EngineKind) {
 
 #[test]
 fn slip_boundary_matches_coulomb_within_five_percent_for_every_bundled_gripper() {
-    slip_boundary_within_five_percent(EngineKind::Mujoco);
+    slip_boundary_within_five_percent(EngineKind::Mujoco, &SLIP_CASES);
+}
+
+/// MuJoCo Menagerie's 2F-85 is a four-bar linkage, not a parallel jaw: a load pulling the object
+/// along the approach axis turns its links and presses the pads harder, the more so the higher
+/// the friction, so it holds more than 2μF/g (docs/grippers.md). It must never hold less: the
+/// protocol's force reaches its pads.
+#[test]
+fn the_menagerie_2f85_holds_at_least_the_coulomb_limit_and_its_linkage_tightens_under_load() {
+    let gripper = Gripper::from_arg("menagerie-robotiq-2f-85").unwrap();
+    for (friction, force, most) in [(0.5, 60.0, 0.05), (0.5, 20.0, 0.10), (1.0, 40.0, 0.25)] {
+        let predicted = 2.0 * friction * force / 9.81;
+        let simulated = boundary(friction, force, &gripper, EngineKind::Mujoco);
+        let excess = simulated / predicted - 1.0;
+        eprintln!("menagerie-robotiq-2f-85: μ {friction}, F {force} N: slip at m = {simulated:.4} kg, 2μF/g = {predicted:.4} kg ({:+.1} %)", 100.0 * excess);
+        assert!((-0.05..most).contains(&excess), "μ {friction}, F {force} N: boundary {simulated} kg vs {predicted} kg");
+    }
 }
 
 #[test]
 fn rapier_slip_boundary_matches_coulomb_within_five_percent_for_every_bundled_gripper() {
-    slip_boundary_within_five_percent(EngineKind::Rapier);
+    slip_boundary_within_five_percent(EngineKind::Rapier, &SLIP_CASES);
 }
 
 #[test]

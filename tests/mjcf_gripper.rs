@@ -169,3 +169,117 @@ fn the_scene_of_a_menagerie_2f85_trial_opens_in_mujoco_from_its_own_folder() {
     assert!(model.name_to_id(mujoco_rs::prelude::MjtObjBase::mjOBJ_ACTUATOR, "gripper/fingers_actuator").is_some());
     assert_eq!(model.ffi().neq, 4, "the hand's weld and the Menagerie linkage's three equality constraints");
 }
+
+/// The pad centre's height along the approach axis over the stroke, from Robotiq's URDF four-bar
+/// (docs/grippers.md, "The four-bar approximation"): (gap between the pads, height), mm.
+const URDF_2F85_PAD_HEIGHT: [(f64, f64); 7] = [(0.0, 144.4), (9.0, 144.4), (22.0, 144.2), (43.0, 142.1), (65.0, 137.7), (77.0, 133.7), (85.0, 130.3)];
+
+fn urdf_pad_height(gap: f64) -> f64 {
+    let k = URDF_2F85_PAD_HEIGHT.windows(2).position(|w| gap <= w[1].0).unwrap_or(URDF_2F85_PAD_HEIGHT.len() - 2);
+    let [(g0, z0), (g1, z1)] = [URDF_2F85_PAD_HEIGHT[k], URDF_2F85_PAD_HEIGHT[k + 1]];
+    z0 + (z1 - z0) * (gap - g0) / (g1 - g0)
+}
+
+#[test]
+fn the_menagerie_2f85_pads_rise_as_robotiqs_four_bar_does() {
+    use mujoco_rs::prelude::*;
+    let gripper = Gripper::from_arg("menagerie-robotiq-2f-85").unwrap();
+    let protocol = gripper.runs(Protocol::preset("lift").unwrap());
+    let corners: Vec<[f64; 3]> = (0..8).map(|k| [0, 1, 2].map(|a| if k >> a & 1 == 1 { 0.01 } else { -0.01 })).collect();
+    let hulls = Decomposition { hulls: vec![corners] };
+    let mass = MassProperties { mass: 0.1, com: [0.0; 3], inertia: Matrix3::identity() * 4e-5 };
+    let object = ObjectModel { name: "far", hulls: &hulls, mass: &mass, volume: 8e-6, friction: 1.0, visual_mesh_file: None };
+    // The hand a metre from the object, free to close on nothing.
+    let hand = Pose::from_parts(Translation3::new(1.0, 0.0, 0.0), nalgebra::UnitQuaternion::identity());
+    let xml = mjgrasp::scene::scene_xml(&object, &protocol, &gripper, &hand);
+    let world = mjgrasp::engine::mujoco::World::compile(&xml, &gripper, &protocol).unwrap();
+    let model = &world.model;
+    let id = |kind, name: &str| model.name_to_id(kind, name).unwrap_or_else(|| panic!("{name}"));
+    let actuator = id(MjtObjBase::mjOBJ_ACTUATOR, "gripper/fingers_actuator");
+    let pads = [["gripper/right_pad1", "gripper/right_pad2"], ["gripper/left_pad1", "gripper/left_pad2"]].map(|p| p.map(|g| id(MjtObjBase::mjOBJ_GEOM, g)));
+    let mut data = world.new_data();
+    eprintln!("{:>6} {:>8} {:>12} {:>12} {:>8}", "ctrl", "gap mm", "pad z mm", "URDF z mm", "Δ mm");
+    let mut worst: f64 = 0.0;
+    for ctrl in [0.0, 40.0, 80.0, 120.0, 160.0, 200.0, 230.0, 255.0] {
+        data.reset();
+        data.ctrl_mut()[actuator] = ctrl;
+        for _ in 0..2000 {
+            data.step();
+        }
+        let centre = |f: usize| pads[f].iter().map(|&g| Vector3::from(data.geom_xpos()[g])).sum::<Vector3<f64>>() / 2.0 - hand.translation.vector;
+        let (right, left) = (centre(0), centre(1));
+        // The pad boxes' inner faces are 4 mm from their centres (half the box's thickness).
+        let gap = 1e3 * (right.x - left.x - 2.0 * 0.004);
+        let z = 1e3 * (right.z + left.z) / 2.0;
+        let reference = urdf_pad_height(gap.max(0.0));
+        eprintln!("{ctrl:>6.0} {gap:>8.1} {z:>12.1} {reference:>12.1} {:>8.2}", z - reference);
+        worst = worst.max((z - reference).abs());
+    }
+    assert!(worst < 1.0, "the pad centre strays {worst:.2} mm from the URDF's four-bar");
+}
+
+#[test]
+fn a_replay_of_a_users_mjcf_gripper_draws_each_of_its_bodies() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = demo_dataset(dir.path(), 2);
+    let out = dir.path().join("run");
+    let run = eval(&data, &out, &["--gripper", &format!("mjcf:{}", fixture().display())]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let glb = dir.path().join("box.glb");
+    let object = data.join("grasps/Box_demo_box_1.0.h5");
+    let replay = mjgrasp(&["replay", out.to_str().unwrap(), object.to_str().unwrap(), "0", "--out", glb.to_str().unwrap()]);
+    assert!(replay.status.success(), "{}", stderr(&replay));
+    let (document, _, _) = gltf::import(&glb).expect("a valid glTF");
+    let names: Vec<String> = document.nodes().filter_map(|n| n.name().map(String::from)).collect();
+    for body in ["gripper/palm", "gripper/left", "gripper/right", "object"] {
+        assert!(names.iter().any(|n| n == body), "{body} is drawn: {names:?}");
+    }
+    // Each body moves by its own poses.
+    let animation = document.animations().next().expect("an animation");
+    assert!(animation.channels().any(|c| c.target().node().name() == Some("gripper/left")), "the left finger is animated");
+}
+
+/// The Menagerie 2F-85 with `contact` in its interface, from a copy of the bundled interface.
+fn menagerie_with_contact(dir: &Path, contact: &str) -> Gripper {
+    let bundled = Gripper::from_arg("menagerie-robotiq-2f-85").unwrap();
+    let mjcf = bundled.attached_mjcf().unwrap().mjcf.clone();
+    let mut interface: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(bundled.info().spec.unwrap()).unwrap()).unwrap();
+    interface["mjcf"] = mjcf.display().to_string().into();
+    interface["contact"] = contact.into();
+    let path = dir.join(format!("menagerie-{contact}.json"));
+    std::fs::write(&path, interface.to_string()).unwrap();
+    Gripper::from_arg(&format!("mjcf:{}", path.display())).unwrap()
+}
+
+#[test]
+fn the_protocols_contact_replaces_the_menagerie_pads_own_only_when_the_interface_says_so() {
+    use mujoco_rs::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    let protocol = Protocol::preset("acronym").unwrap();
+    let corners: Vec<[f64; 3]> = (0..8).map(|k| [0, 1, 2].map(|a| if k >> a & 1 == 1 { 0.01 } else { -0.01 })).collect();
+    let hulls = Decomposition { hulls: vec![corners] };
+    let mass = MassProperties { mass: 0.1, com: [0.0; 3], inertia: Matrix3::identity() * 4e-5 };
+    // An object friction of 0.3: the protocol's contact takes the object's.
+    let object = ObjectModel { name: "cube", hulls: &hulls, mass: &mass, volume: 8e-6, friction: 0.3, visual_mesh_file: None };
+    let far = Pose::from_parts(Translation3::new(1.0, 0.0, 0.0), nalgebra::UnitQuaternion::identity());
+    let pad = |contact: &str| {
+        let gripper = menagerie_with_contact(dir.path(), contact);
+        let world = mjgrasp::engine::mujoco::World::compile(&mjgrasp::scene::scene_xml(&object, &protocol, &gripper, &far), &gripper, &protocol).unwrap();
+        let g = world.model.name_to_id(MjtObjBase::mjOBJ_GEOM, "gripper/right_pad1").unwrap();
+        (world.model.geom_friction()[g][0], world.model.geom_priority()[g], world.model.geom_solref()[g][0])
+    };
+    assert_eq!(pad("model"), (0.7, 1, 0.004), "Menagerie's own pad: friction 0.7, priority 1, solref 0.004");
+    assert_eq!(pad("protocol"), (0.3, 0, protocol.physics.solref[0]));
+}
+
+#[test]
+fn a_thin_wall_across_the_menagerie_pads_seam_is_pressed_with_the_grip_force_under_either_contact() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 2 mm wall with the seam between the pad boxes (the pads' middle) at its middle.
+    let forces = ["model", "protocol"].map(|contact| pad_forces_on_box(&menagerie_with_contact(dir.path(), contact), "lift", 0.002, 0.144));
+    eprintln!("2 mm wall across the seam, lift (20 N): model contact {:?} N, protocol contact {:?} N", forces[0], forces[1]);
+    for f in forces.iter().flatten() {
+        assert!((f - 20.0).abs() < 0.25 * 20.0, "{forces:?}");
+    }
+    assert!((forces[0][0] - forces[1][0]).abs() < 0.01 * forces[1][0], "{forces:?}");
+}

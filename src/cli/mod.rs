@@ -133,7 +133,7 @@ fn write_page(
     for note in &written.notes {
         eprintln!("mjgrasp: warning: {note}");
     }
-    outln!("page: {} ({:.1} MB, {} replays)", out.display(), written.bytes as f64 / 1e6, written.replays);
+    outln!("page: {} ({:.1} MB, {})", out.display(), written.bytes as f64 / 1e6, mjgrasp::notice::plural(written.replays, "replay"));
     Ok(if written.notes.is_empty() { Outcome::Complete } else { Outcome::Partial })
 }
 

@@ -65,7 +65,7 @@ pub fn write_mesh_only_object(root: &Path, grasps: usize, seed: u64) -> Result<(
 }
 
 /// Poses as GraspGen writes them (`save_to_isaac_grasp_format`), naming the gripper.
-fn isaac_grasp_yaml(poses: &[crate::geometry::pose::Pose], gripper: &str) -> String {
+pub fn isaac_grasp_yaml(poses: &[crate::geometry::pose::Pose], gripper: &str) -> String {
     use std::fmt::Write;
     let mut text = format!("format: isaac_grasp\nformat_version: 1.0\ngripper: {gripper}\ngrasps:\n");
     for (k, pose) in poses.iter().enumerate() {

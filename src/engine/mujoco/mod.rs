@@ -1,7 +1,9 @@
 //! MuJoCo: the compiled MJCF scene ([`World`], shared by the workers) and a worker's simulation
 //! state over it ([`MujocoEngine`]). The hand is a free body welded (softly) to a mocap target;
-//! the fingers are slide joints driven by the protocol's actuators; gravity acts on the object
-//! only, through `xfrc_applied` (crate::scene). [`neutral`] reads the scene for other engines.
+//! the fingers are slide joints driven by the protocol's actuators, or the pads of an MJCF
+//! gripper ([`attach`]) moved by its own actuator; gravity acts on the object only, through
+//! `xfrc_applied` (crate::scene). [`neutral`] reads the scene for other engines, [`drawn`] an
+//! MJCF gripper's bodies for replays.
 
 pub mod attach;
 pub mod drawn;
@@ -247,13 +249,13 @@ impl MujocoEngine {
     /// to its pads' innermost face (the pads' bounding boxes, turned into the hand frame).
     fn pad_openings(&self, pads: &[Vec<usize>; 2]) -> [f64; 2] {
         let hand = self.body_pose(self.ids.hand_body);
+        let to_hand = hand.rotation.inverse().to_rotation_matrix();
         let (positions, orientations, boxes) = (self.data.geom_xpos(), self.data.geom_xmat(), self.data.model().geom_aabb());
         [0, 1].map(|i| {
             let side = if i == 0 { 1.0 } else { -1.0 };
             pads[i]
                 .iter()
                 .map(|&g| {
-                    let to_hand = hand.rotation.inverse().to_rotation_matrix();
                     let rotation = to_hand * nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_row_slice(&orientations[g]));
                     let aabb = boxes[g];
                     let centre = hand.inverse_transform_point(&Point3::from(positions[g])) + rotation * Vector3::new(aabb[0], aabb[1], aabb[2]);

@@ -8,6 +8,7 @@ use anyhow::{Result, bail};
 use mujoco_rs::prelude::*;
 
 use super::{FingerIds, World};
+use crate::notice::plural;
 use crate::scene::neutral::{Body, Finger, Inertial, LocalPose, NeutralScene, Shape, ShapeKind};
 
 /// The scene of `world`'s compiled model.
@@ -101,12 +102,12 @@ fn hull_points(model: &MjModel, mesh: usize) -> Vec<[f64; 3]> {
 /// What an MJCF gripper has that the neutral scene (two slide fingers on a free hand) lacks.
 fn mechanism_lacks(model: &MjModel) -> String {
     let counts = model.ffi();
-    let mut has = vec![format!("{} joints besides the hand's and the object's", counts.njnt - 2)];
+    let mut has = vec![format!("{} besides the hand's and the object's", plural(counts.njnt - 2, "joint"))];
     if counts.neq > 1 {
-        has.push(format!("{} equality constraints closing its linkage", counts.neq - 1));
+        has.push(format!("{} closing its linkage", plural(counts.neq - 1, "equality constraint")));
     }
     if counts.ntendon > 0 {
-        has.push(format!("{} tendons", counts.ntendon));
+        has.push(plural(counts.ntendon, "tendon"));
     }
     format!(
         "an MJCF gripper cannot run on this engine: the engine-neutral scene has two fingers on slide joints, and this gripper has {} \

@@ -30,6 +30,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 
+use crate::scene::names;
+
 /// Prefix of every name of an attached MJCF gripper in the scene.
 pub const PREFIX: &str = "gripper/";
 
@@ -113,9 +115,13 @@ struct Interface {
     _notes: Vec<String>,
 }
 
-/// The bundled Menagerie 2F-85's interface, and where its fetched files are.
+/// The bundled Menagerie 2F-85: its name, its interface (built in, recorded by its source path)
+/// and the folder `scripts/fetch-menagerie.sh` fetches its files into (`$MJGRASP_MENAGERIE_DIR`
+/// overrides it, e.g. for a wheel installed away from the checkout).
 pub const MENAGERIE_2F85: &str = "menagerie-robotiq-2f-85";
-const MENAGERIE_2F85_INTERFACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/mjcf/menagerie_robotiq_2f85.json");
+const MENAGERIE_2F85_INTERFACE_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/mjcf/menagerie_robotiq_2f85.json");
+const MENAGERIE_2F85_INTERFACE: &str = include_str!("../../../mjcf/menagerie_robotiq_2f85.json");
+const MENAGERIE_2F85_FETCHED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/third_party/menagerie/robotiq_2f85");
 
 impl MjcfGripper {
     /// Reads an interface file; the MJCF it names must exist (its names are checked when the
@@ -127,16 +133,24 @@ impl MjcfGripper {
     /// Reads an interface file for `mjcf` (given beside it), or for the MJCF it names.
     fn read_for(interface: &Path, beside: Option<&Path>) -> Result<MjcfGripper> {
         let text = std::fs::read_to_string(interface).with_context(|| format!("{}: cannot read the MJCF gripper's interface file", interface.display()))?;
+        MjcfGripper::parse(&text, interface, beside)
+    }
+
+    /// An interface's text, read from `interface`, for `beside` or the MJCF it names.
+    fn parse(text: &str, interface: &Path, beside: Option<&Path>) -> Result<MjcfGripper> {
         let spec: Interface =
-            serde_json::from_str(&text).with_context(|| format!("{}: not an MJCF gripper interface (docs/grippers.md)", interface.display()))?;
+            serde_json::from_str(text).with_context(|| format!("{}: not an MJCF gripper interface (docs/grippers.md)", interface.display()))?;
         let problem = |what: String| anyhow::anyhow!("{}: {what}", interface.display());
-        let mjcf = match (&spec.mjcf, beside) {
-            (Some(named), _) => interface.parent().unwrap_or(Path::new(".")).join(named),
-            (None, Some(xml)) => xml.to_path_buf(),
-            (None, None) => return Err(problem("names no `mjcf` file".into())),
+        let mjcf = match (beside, &spec.mjcf) {
+            (Some(xml), _) => xml.to_path_buf(),
+            (None, Some(named)) => interface.parent().unwrap_or(Path::new(".")).join(named),
+            (None, None) => match interface.to_str().and_then(|path| path.strip_suffix(".mjgrasp.json")) {
+                Some(stem) => PathBuf::from(format!("{stem}.xml")),
+                None => return Err(problem("names no `mjcf` file (nor is it NAME.mjgrasp.json beside a NAME.xml)".into())),
+            },
         };
         if !mjcf.is_file() {
-            let hint = if spec.name == MENAGERIE_2F85 { " (run scripts/fetch-menagerie.sh)" } else { "" };
+            let hint = if spec.name == MENAGERIE_2F85 { " (run scripts/fetch-menagerie.sh, or set MJGRASP_MENAGERIE_DIR)" } else { "" };
             return Err(problem(format!("its MJCF {} does not exist{hint}", mjcf.display())));
         }
         if spec.pads.iter().any(Vec::is_empty) {
@@ -163,12 +177,13 @@ impl MjcfGripper {
 
     /// MuJoCo Menagerie's Robotiq 2F-85, from `scripts/fetch-menagerie.sh`'s files.
     pub fn menagerie_2f85() -> Result<MjcfGripper> {
-        MjcfGripper::read(Path::new(MENAGERIE_2F85_INTERFACE))
+        let folder = std::env::var_os("MJGRASP_MENAGERIE_DIR").map_or_else(|| PathBuf::from(MENAGERIE_2F85_FETCHED), PathBuf::from);
+        MjcfGripper::parse(MENAGERIE_2F85_INTERFACE, Path::new(MENAGERIE_2F85_INTERFACE_PATH), Some(&folder.join("2f85.xml")))
     }
 
-    /// Whether `path` is an MJCF gripper's interface (it names an `mjcf`), not a URDF gripper spec.
+    /// Whether `path` is an MJCF gripper's interface (it names `pads`), not a URDF gripper spec.
     pub fn is_interface(path: &Path) -> bool {
-        std::fs::read_to_string(path).ok().and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok()).is_some_and(|v| v.get("mjcf").is_some())
+        std::fs::read_to_string(path).ok().and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok()).is_some_and(|v| v.get("pads").is_some())
     }
 
     /// The scene's name of one of the gripper's elements.
@@ -190,9 +205,9 @@ impl MjcfGripper {
   <frame name="{mount}" pos="{x} {y} {z}" quat="{qw} {qx} {qy} {qz}"/>
 </body>
 "#,
-            hand = super::super::names::HAND,
-            tcp = super::super::names::TCP_SITE,
-            mount = super::super::names::GRIPPER_MOUNT,
+            hand = names::HAND,
+            tcp = names::TCP_SITE,
+            mount = names::GRIPPER_MOUNT,
         )
     }
 

@@ -172,6 +172,9 @@ impl Gripper {
 
     /// The gripper a report names (a bundled model's description, or a URDF gripper's spec).
     pub fn from_info(info: &GripperInfo) -> Result<Gripper> {
+        if info.name == mjcf::MENAGERIE_2F85 {
+            return MjcfGripper::menagerie_2f85().map(Gripper::Mjcf);
+        }
         if let Some(spec) = &info.spec {
             return Gripper::from_spec_file(spec);
         }
