@@ -82,6 +82,17 @@ def test_rapier_from_python_gives_the_records_of_the_cli(demo, cache, tmp_path):
         mjgrasp.evaluate(box, grasps, engine="bullet")
 
 
+def test_an_mjcf_gripper_evaluates_as_on_the_command_line(demo, cache, tmp_path):
+    gripper = "mjcf:" + str(ROOT / "tests" / "fixtures" / "mjcf-gripper" / "parallel_jaw.xml")
+    h5 = demo / "grasps" / "Box_demo_box_1.0.h5"
+    cli("eval", h5, "--gripper", gripper, "--cache", cache, "--out", tmp_path / "cli", "--quiet", *COARSE_FLAGS)
+    res = mjgrasp.evaluate(h5, gripper=gripper, cache=cache, decomposition=COARSE)
+    assert res.record_lines() == (tmp_path / "cli" / "grasps.jsonl").read_text().splitlines()
+    assert res.summary()["gripper"]["name"] == "parallel_jaw (test fixture)"
+    with pytest.raises(ValueError, match="no interface file"):
+        mjgrasp.evaluate(h5, gripper="mjcf:" + str(tmp_path / "nowhere.xml"), cache=cache, decomposition=COARSE)
+
+
 def test_a_mesh_spec_and_graspgen_yaml_evaluate_with_the_gripper_the_file_names(demo, cache, tmp_path):
     spec, yaml = demo / "mesh-only" / "canister.json", demo / "mesh-only" / "canister.2f140.yaml"
     cli("eval", "--mesh", spec, "--grasps", yaml, "--format", "graspgen", "--cache", cache, "--out", tmp_path / "cli", "--quiet", *COARSE_FLAGS)

@@ -300,6 +300,8 @@ impl Gripper {
         match self {
             Gripper::Named(_) => Vec::new(),
             Gripper::Urdf(g) => vec![(InputRole::GripperSpec, g.spec.clone()), (InputRole::GripperUrdf, g.urdf.clone())],
+            // The bundled Menagerie interface is built in (its path may not exist where mjgrasp runs).
+            Gripper::Mjcf(g) if g.name == mjcf::MENAGERIE_2F85 => vec![(InputRole::GripperMjcf, g.mjcf.clone())],
             Gripper::Mjcf(g) => vec![(InputRole::GripperSpec, g.interface.clone()), (InputRole::GripperMjcf, g.mjcf.clone())],
         }
     }
