@@ -33,15 +33,21 @@ fn a_users_mjcf_copy_of_the_franka_hand_gives_the_franka_verdicts() {
     let data = demo_dataset(dir.path(), 12);
     let (franka, mjcf) = (dir.path().join("franka"), dir.path().join("mjcf"));
     let gripper = format!("mjcf:{}", fixture().display());
-    for (out, extra) in [(&franka, vec![]), (&mjcf, vec!["--gripper", gripper.as_str()])] {
+    let runs = [(&franka, vec![]), (&mjcf, vec!["--gripper", gripper.as_str()])].map(|(out, extra)| {
         let run = eval(&data, out, &extra);
         assert!(run.status.success(), "{}", stderr(&run));
-    }
+        run
+    });
+    let mjcf_run = &runs[1];
     let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(mjcf.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["gripper"]["name"], "parallel_jaw (test fixture)");
     assert!(summary["gripper"]["spec"].as_str().unwrap().ends_with("parallel_jaw.mjgrasp.json"), "{}", summary["gripper"]);
     let roles: Vec<&str> = summary["input_files"].as_array().unwrap().iter().filter_map(|f| f["role"].as_str()).collect();
     assert!(roles.contains(&"gripper_spec") && roles.contains(&"gripper_mjcf"), "{roles:?}");
+    assert_eq!(summary["gripper"]["protocol_not_applied"], serde_json::json!(["finger_damping: the MJCF's own joint damping acts"]));
+    assert!(stderr(mjcf_run).contains("protocol acronym on parallel_jaw (test fixture): finger_damping: the MJCF's own joint damping acts"));
+    let franka_summary: serde_json::Value = serde_json::from_slice(&std::fs::read(franka.join("summary.json")).unwrap()).unwrap();
+    assert!(franka_summary["gripper"].get("protocol_not_applied").is_none(), "the bundled hands take the whole protocol");
     assert!(summary["total"]["success_rate"].as_f64().unwrap() > 0.3, "{}", summary["total"]);
     assert!(compare(&franka, &mjcf, CompareOptions::default()).is_err(), "two grippers must be asked for");
     let comparison = compare(&franka, &mjcf, CompareOptions { allow_different: true }).unwrap();
@@ -100,12 +106,12 @@ fn rapier_refuses_a_gripper_with_a_mechanism_naming_what_it_lacks() {
 
 /// A box `width` wide (along the hand's x), 60 mm long and 10 mm tall, its centre at depth
 /// `depth` in the hand frame, squeezed for 0.6 s by `protocol`'s close: each pad's normal force.
-fn pad_forces_on_box(gripper: &Gripper, protocol: &str, width: f64, depth: f64) -> [f64; 2] {
+fn pad_forces_on_box(gripper: &Gripper, protocol: Protocol, width: f64, depth: f64) -> [f64; 2] {
     let corners: Vec<[f64; 3]> = (0..8).map(|k| [[-0.5, 0.5][k & 1] * width, [-0.03, 0.03][(k >> 1) & 1], [-0.005, 0.005][k >> 2]]).collect();
     let hulls = Decomposition { hulls: vec![corners] };
     let mass = MassProperties { mass: 0.1, com: [0.0; 3], inertia: Matrix3::identity() * 4e-5 };
     let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass, volume: 6e-6 * width, friction: 1.0, visual_mesh_file: None };
-    let protocol = gripper.runs(Protocol::preset(protocol).unwrap());
+    let protocol = gripper.runs(protocol);
     let mut engine = ObjectWorld::build(&object, &protocol, gripper, EngineKind::Mujoco).unwrap().instance();
     let hand = Pose::from_parts(Translation3::new(0.0, 0.0, -depth), nalgebra::UnitQuaternion::identity());
     engine.reset(&hand);
@@ -132,12 +138,62 @@ fn the_menagerie_2f85_presses_with_the_force_the_protocol_asks_for_across_its_st
     for protocol in ["acronym", "lift"] {
         let asked = gripper.runs(Protocol::preset(protocol).unwrap()).grip_force;
         for width in [0.02, 0.04, 0.06, 0.076] {
-            let forces = pad_forces_on_box(&gripper, protocol, width, 0.145);
+            let forces = pad_forces_on_box(&gripper, Protocol::preset(protocol).unwrap(), width, 0.145);
             eprintln!("{protocol:<8} {:>9.0} {asked:>9.1} {:>9.2}", width * 1e3, (forces[0] + forces[1]) / 2.0);
             assert!((forces[0] - forces[1]).abs() < 0.05 * asked, "{protocol}, {width}: {forces:?}");
             assert!(forces.iter().all(|f| (f - asked).abs() < 0.25 * asked), "{protocol}, {width} m: pads press {forces:?} N for {asked} N");
         }
     }
+}
+
+#[test]
+fn the_menagerie_2f85_reaches_its_published_force_range() {
+    // Menagerie's own servo stops at a tendon force of 5 (about 53 N at the pads); capped by the
+    // protocol it presses with the grip force asked, across the published 20–235 N.
+    let gripper = Gripper::from_arg("menagerie-robotiq-2f-85").unwrap();
+    eprintln!("{:>9} {:>9}", "asked N", "pads N");
+    for asked in [20.0, 60.0, 120.0, 235.0] {
+        let mut protocol = Protocol::preset("lift").unwrap();
+        protocol.grip_force = asked;
+        let forces = pad_forces_on_box(&gripper, protocol, 0.04, 0.145);
+        eprintln!("{asked:>9.0} {:>9.1}", (forces[0] + forces[1]) / 2.0);
+        assert!(forces.iter().all(|f| (f - asked).abs() < 0.25 * asked), "{asked} N asked: pads press {forces:?} N");
+    }
+}
+
+#[test]
+fn every_preset_runs_on_an_mjcf_gripper() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = demo_dataset(dir.path(), 3);
+    let gripper = format!("mjcf:{}", fixture().display());
+    for protocol in ["lift", "acronym", "se3dif", "full", "thesis"] {
+        let out = dir.path().join(protocol);
+        let run =
+            mjgrasp(&["eval", "--dataset", data.to_str().unwrap(), "--protocol", protocol, "--gripper", &gripper, "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(run.status.success(), "{protocol}: {}", stderr(&run));
+        let records = common::read_jsonl(&out.join("grasps.jsonl"));
+        assert!(records.iter().all(|r| r["failed_stage"] != "sim_error"), "{protocol}: {records:?}");
+        assert!(records.iter().any(|r| r["success"] == true), "{protocol}: no grasp held");
+    }
+}
+
+#[test]
+fn a_run_with_an_mjcf_gripper_resumes_and_refuses_a_changed_interface() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = demo_dataset(dir.path(), 2);
+    let xml = interface_with(dir.path(), |_| {});
+    let out = dir.path().join("run");
+    let gripper = format!("mjcf:{}", xml.display());
+    let first = eval(&data, &out, &["--gripper", &gripper]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let records = std::fs::read_to_string(out.join("grasps.jsonl")).unwrap();
+    let again = eval(&data, &out, &["--gripper", &gripper]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert_eq!(std::fs::read_to_string(out.join("grasps.jsonl")).unwrap(), records, "a finished run resumes to the same records");
+    interface_with(dir.path(), |i| i["tcp"][2] = 0.11.into());
+    let changed = eval(&data, &out, &["--gripper", &gripper]);
+    assert_eq!(changed.status.code(), Some(2), "{}", stderr(&changed));
+    assert!(stderr(&changed).contains("hand.mjgrasp.json: the gripper spec changed since this run began"), "{}", stderr(&changed));
 }
 
 #[test]
@@ -276,7 +332,8 @@ fn the_protocols_contact_replaces_the_menagerie_pads_own_only_when_the_interface
 fn a_thin_wall_across_the_menagerie_pads_seam_is_pressed_with_the_grip_force_under_either_contact() {
     let dir = tempfile::tempdir().unwrap();
     // A 2 mm wall with the seam between the pad boxes (the pads' middle) at its middle.
-    let forces = ["model", "protocol"].map(|contact| pad_forces_on_box(&menagerie_with_contact(dir.path(), contact), "lift", 0.002, 0.144));
+    let forces =
+        ["model", "protocol"].map(|contact| pad_forces_on_box(&menagerie_with_contact(dir.path(), contact), Protocol::preset("lift").unwrap(), 0.002, 0.144));
     eprintln!("2 mm wall across the seam, lift (20 N): model contact {:?} N, protocol contact {:?} N", forces[0], forces[1]);
     for f in forces.iter().flatten() {
         assert!((f - 20.0).abs() < 0.25 * 20.0, "{forces:?}");

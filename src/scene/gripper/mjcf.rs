@@ -32,6 +32,10 @@ use serde::Deserialize;
 
 use crate::scene::names;
 
+/// What records say of the protocol's `finger_damping` on an MJCF gripper: its mechanism moves
+/// with the damping its MJCF gives its joints (the slide fingers take the protocol's).
+pub const FINGER_DAMPING_NOT_APPLIED: &str = "finger_damping: the MJCF's own joint damping acts";
+
 /// Prefix of every name of an attached MJCF gripper in the scene.
 pub const PREFIX: &str = "gripper/";
 

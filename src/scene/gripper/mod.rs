@@ -125,6 +125,10 @@ pub struct GripperInfo {
     /// them (`--force-gripper`): label agreement then scores one gripper against another's labels.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub labels_for: Option<String>,
+    /// What of the protocol an MJCF gripper does not take, and what acts instead (absent when
+    /// everything applies).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub protocol_not_applied: Vec<String>,
 }
 
 /// The gripper of a run and why it was chosen (recorded in the summary).
@@ -154,8 +158,12 @@ impl Gripper {
     /// one with the protocol's, said on stderr when it lies outside the gripper's published range
     /// (which the records carry as `gripper.force_range`).
     pub fn runs(&self, mut protocol: Protocol) -> Protocol {
-        if let Some(force) = self.info().grip_force {
+        let info = self.info();
+        if let Some(force) = info.grip_force {
             protocol.grip_force = force;
+        }
+        for what in &info.protocol_not_applied {
+            eprintln!("mjgrasp: warning: protocol {} on {}: {what}", protocol.name, self.name());
         }
         if let Some([low, high]) = self.force_range()
             && !(low..=high).contains(&protocol.grip_force)
@@ -290,7 +298,11 @@ impl Gripper {
             Gripper::Urdf(g) => (g.name.clone(), Some(g.spec.clone()), Some(g.grip_force)),
             Gripper::Mjcf(g) => (g.name.clone(), Some(g.interface.clone()), None),
         };
-        GripperInfo { name, spec, grip_force, chosen_by: None, force_range: self.force_range(), labels_for: None }
+        let protocol_not_applied = match self {
+            Gripper::Mjcf(_) => vec![mjcf::FINGER_DAMPING_NOT_APPLIED.to_string()],
+            _ => Vec::new(),
+        };
+        GripperInfo { name, spec, grip_force, chosen_by: None, force_range: self.force_range(), labels_for: None, protocol_not_applied }
     }
 
     /// The files a URDF or MJCF gripper was read from (spec or interface, then the model); none
