@@ -180,18 +180,21 @@ impl ObjectWorld {
     }
 
     /// Refuses, before a run writes anything, an MJCF gripper whose interface does not fit its
-    /// MJCF or that `engine` cannot run: it is compiled into a scene with a small cube. The
-    /// parallel-jaw models need no check (their MJCF is written by mjgrasp).
+    /// MJCF (a name it lacks, a stroke its pads do not open to) or that `engine` cannot run: it
+    /// is compiled into a scene with a small cube. The parallel-jaw models need no check (their
+    /// MJCF is written by mjgrasp).
     pub fn check_gripper(gripper: &Gripper, protocol: &Protocol, engine: EngineKind) -> Result<()> {
-        if gripper.attached_mjcf().is_none() {
-            return Ok(());
-        }
+        let Some(mjcf) = gripper.attached_mjcf() else { return Ok(()) };
         let cube = crate::geometry::decomposition::Decomposition {
             hulls: vec![(0..8).map(|k| [0, 1, 2].map(|axis| if k >> axis & 1 == 1 { 0.01 } else { -0.01 })).collect()],
         };
         let mass = crate::geometry::mass::MassProperties { mass: 0.01, com: [0.0; 3], inertia: nalgebra::Matrix3::identity() * 1e-6 };
         let object = ObjectModel { name: "check", hulls: &cube, mass: &mass, volume: 8e-6, friction: 1.0, visual_mesh_file: None };
-        ObjectWorld::build(&object, protocol, gripper, engine).map(|_| ())
+        match ObjectWorld::build(&object, protocol, gripper, engine)? {
+            ObjectWorld::Mujoco(world) => mujoco::attach::check_stroke(&world, mjcf),
+            // Not reached: the engine-neutral scene refuses an MJCF gripper.
+            ObjectWorld::Rapier(_) => Ok(()),
+        }
     }
 
     /// An attached MJCF gripper's bodies as replays draw them (none for slide fingers).

@@ -90,9 +90,7 @@ impl World {
             Some(mjcf) => {
                 keep_mujoco_messages_on_the_console();
                 let (model, mechanism) = attach::compile(xml, mjcf, protocol)?;
-                let world = World::from_model(model, Some(mechanism))?;
-                attach::check_stroke(&world, mjcf)?;
-                Ok(world)
+                World::from_model(model, Some(mechanism))
             }
         }
     }

@@ -154,7 +154,7 @@ impl MjcfGripper {
             },
         };
         if !mjcf.is_file() {
-            let hint = if spec.name == MENAGERIE_2F85 { " (run scripts/fetch-menagerie.sh, or set MJGRASP_MENAGERIE_DIR)" } else { "" };
+            let hint = if is_bundled_interface(interface) { " (run scripts/fetch-menagerie.sh, or set MJGRASP_MENAGERIE_DIR)" } else { "" };
             return Err(problem(format!("its MJCF {} does not exist{hint}", mjcf.display())));
         }
         if spec.pads.iter().any(Vec::is_empty) {
@@ -177,6 +177,12 @@ impl MjcfGripper {
             answers_to: spec.answers_to,
             contact: spec.contact,
         })
+    }
+
+    /// Whether this is the bundled Menagerie 2F-85, whose interface is built in (its recorded path
+    /// need not exist where mjgrasp runs).
+    pub fn is_bundled(&self) -> bool {
+        is_bundled_interface(&self.interface)
     }
 
     /// MuJoCo Menagerie's Robotiq 2F-85, from `scripts/fetch-menagerie.sh`'s files.
@@ -219,6 +225,11 @@ impl MjcfGripper {
     pub fn missing(&self, what: &str, name: &str) -> anyhow::Error {
         anyhow::anyhow!("{}: {what} {name:?} is not in {}", self.interface.display(), self.mjcf.display())
     }
+}
+
+/// Whether a recorded interface path is the bundled Menagerie 2F-85's.
+pub fn is_bundled_interface(path: &Path) -> bool {
+    path == Path::new(MENAGERIE_2F85_INTERFACE_PATH)
 }
 
 /// Whether a gripper argument names an interface file: `mjcf:PATH`.

@@ -180,7 +180,7 @@ impl Gripper {
 
     /// The gripper a report names (a bundled model's description, or a URDF gripper's spec).
     pub fn from_info(info: &GripperInfo) -> Result<Gripper> {
-        if info.name == mjcf::MENAGERIE_2F85 {
+        if info.spec.as_deref().is_some_and(mjcf::is_bundled_interface) {
             return MjcfGripper::menagerie_2f85().map(Gripper::Mjcf);
         }
         if let Some(spec) = &info.spec {
@@ -313,7 +313,7 @@ impl Gripper {
             Gripper::Named(_) => Vec::new(),
             Gripper::Urdf(g) => vec![(InputRole::GripperSpec, g.spec.clone()), (InputRole::GripperUrdf, g.urdf.clone())],
             // The bundled Menagerie interface is built in (its path may not exist where mjgrasp runs).
-            Gripper::Mjcf(g) if g.name == mjcf::MENAGERIE_2F85 => vec![(InputRole::GripperMjcf, g.mjcf.clone())],
+            Gripper::Mjcf(g) if g.is_bundled() => vec![(InputRole::GripperMjcf, g.mjcf.clone())],
             Gripper::Mjcf(g) => vec![(InputRole::GripperSpec, g.interface.clone()), (InputRole::GripperMjcf, g.mjcf.clone())],
         }
     }
