@@ -247,8 +247,8 @@ fn the_menagerie_2f85_pads_rise_as_robotiqs_four_bar_does() {
     let object = ObjectModel { name: "far", hulls: &hulls, mass: &mass, volume: 8e-6, friction: 1.0, visual_mesh_file: None };
     // The hand a metre from the object, free to close on nothing.
     let hand = Pose::from_parts(Translation3::new(1.0, 0.0, 0.0), nalgebra::UnitQuaternion::identity());
-    let xml = mjgrasp::scene::scene_xml(&object, &protocol, &gripper, &hand);
-    let world = mjgrasp::engine::mujoco::World::compile(&xml, &gripper, &protocol).unwrap();
+    let spec = mjgrasp::engine::mujoco::scene::scene_spec(&object, &protocol, &gripper, &hand).unwrap();
+    let world = mjgrasp::engine::mujoco::World::compile(spec, &gripper, &protocol).unwrap();
     let model = &world.model;
     let id = |kind, name: &str| model.name_to_id(kind, name).unwrap_or_else(|| panic!("{name}"));
     let actuator = id(MjtObjBase::mjOBJ_ACTUATOR, "gripper/fingers_actuator");
@@ -320,7 +320,8 @@ fn the_protocols_contact_replaces_the_menagerie_pads_own_only_when_the_interface
     let far = Pose::from_parts(Translation3::new(1.0, 0.0, 0.0), nalgebra::UnitQuaternion::identity());
     let pad = |contact: &str| {
         let gripper = menagerie_with_contact(dir.path(), contact);
-        let world = mjgrasp::engine::mujoco::World::compile(&mjgrasp::scene::scene_xml(&object, &protocol, &gripper, &far), &gripper, &protocol).unwrap();
+        let spec = mjgrasp::engine::mujoco::scene::scene_spec(&object, &protocol, &gripper, &far).unwrap();
+        let world = mjgrasp::engine::mujoco::World::compile(spec, &gripper, &protocol).unwrap();
         let g = world.model.name_to_id(MjtObjBase::mjOBJ_GEOM, "gripper/right_pad1").unwrap();
         (world.model.geom_friction()[g][0], world.model.geom_priority()[g], world.model.geom_solref()[g][0])
     };

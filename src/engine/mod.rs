@@ -17,9 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::pose::Pose;
 use crate::protocol::Protocol;
+use crate::scene::ObjectModel;
 use crate::scene::gripper::Gripper;
 pub use crate::scene::neutral::Layout;
-use crate::scene::{ObjectModel, scene_xml};
 
 /// The engine of a run, as `--engine` names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
@@ -169,7 +169,7 @@ impl ObjectWorld {
     /// its engine-neutral description (the same shapes, masses and friction). The hand starts at
     /// the origin; trials move it.
     pub fn build(object: &ObjectModel, protocol: &Protocol, gripper: &Gripper, engine: EngineKind) -> Result<ObjectWorld> {
-        let mujoco = mujoco::World::compile(&scene_xml(object, protocol, gripper, &Pose::identity()), gripper, protocol)?;
+        let mujoco = mujoco::World::compile(mujoco::scene::scene_spec(object, protocol, gripper, &Pose::identity())?, gripper, protocol)?;
         Ok(match engine {
             EngineKind::Mujoco => ObjectWorld::Mujoco(mujoco),
             EngineKind::Rapier => {

@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
+use crate::engine::mujoco::scene::{saved_xml, scene_spec};
 use crate::geometry::decomposition::Decomposer;
 use crate::inputs::manifest::GraspSets;
 use crate::inputs::object::read_object;
 use crate::object::PreparedObject;
 use crate::protocol::Protocol;
 use crate::scene::gripper::Gripper;
-use crate::scene::scene_xml;
 
 /// One trial to write: an object file, the grasp file for it (else its own grasps), which row.
 pub struct SceneRequest<'a> {
@@ -35,15 +35,11 @@ pub fn export_scene(request: &SceneRequest, protocol: &Protocol, gripper: &Gripp
     let object = PreparedObject::load(source, decomposer)?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     object.mesh.write_obj(&out.join("object.obj"))?;
-    let xml = scene_xml(&object.model(Some("object.obj")), protocol, gripper, &pose);
-    let xml = match gripper.attached_mjcf() {
-        Some(mjcf) => {
-            let xml = crate::engine::mujoco::attach::scene_with_gripper_xml(&xml, mjcf, protocol, out)?;
-            copy_named_files(&xml, mjcf.mjcf.parent().unwrap_or(Path::new(".")), out)?;
-            xml
-        }
-        None => xml,
-    };
+    let mut spec = scene_spec(&object.model(Some("object.obj")), protocol, gripper, &pose)?;
+    let xml = saved_xml(&mut spec, out)?;
+    if let Some(mjcf) = gripper.attached_mjcf() {
+        copy_named_files(&xml, mjcf.mjcf.parent().unwrap_or(Path::new(".")), out)?;
+    }
     let path = out.join("scene.xml");
     std::fs::write(&path, xml).with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(path)

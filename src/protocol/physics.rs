@@ -9,15 +9,6 @@ pub enum Cone {
     Elliptic,
 }
 
-impl Cone {
-    pub fn mjcf(self) -> &'static str {
-        match self {
-            Cone::Pyramidal => "pyramidal",
-            Cone::Elliptic => "elliptic",
-        }
-    }
-}
-
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Physics {
     /// Integration step, s.

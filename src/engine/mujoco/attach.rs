@@ -1,15 +1,16 @@
-//! An MJCF gripper attached into the scene with MuJoCo's model editing: the scene's MJCF and the
-//! gripper's are parsed into specs, the gripper's whole spec (bodies, joints, tendons, equality
-//! constraints, actuators, contact exclusions, defaults) is attached to the hand body's mount
-//! frame under the prefix `gripper/`, and then only the interface's choices are applied: the
-//! closing actuator driven as the protocol drives fingers, and (with `contact: protocol`) the
-//! gripper colliding under the protocol's contact. The MJCF's simulation options (`<option>`) give way
-//! to the protocol's.
+//! An MJCF gripper attached into the scene with MuJoCo's model editing: the scene's hand is a
+//! free body with a mount frame (`hand::mount_hand`), the gripper's MJCF is parsed into a spec whose
+//! whole content (bodies, joints, tendons, equality constraints, actuators, contact exclusions,
+//! defaults) is attached to that frame under the prefix `gripper/`, and then only the interface's
+//! choices are applied: the closing actuator driven as the protocol drives fingers, and (with
+//! `contact: protocol`) the gripper colliding under the protocol's contact. The MJCF's simulation
+//! options (`<option>`) give way to the protocol's.
 
 use anyhow::{Result, anyhow, bail};
 use mujoco_rs::mujoco_c::{mjtBias, mjtGain, mjtLimited};
 use mujoco_rs::prelude::*;
 
+use super::contact::Contact;
 use super::{MechanismIds, World};
 use crate::engine::Engine;
 use crate::geometry::pose::Pose;
@@ -21,10 +22,25 @@ use crate::scene::names;
 /// How far the pads may open from the interface's `stroke` in the MJCF's reference pose, m.
 const STROKE_TOLERANCE: f64 = 0.002;
 
-/// Compiles `scene` (MJCF text) with `gripper` attached into its hand body.
-pub fn compile(scene: &str, gripper: &MjcfGripper, protocol: &Protocol) -> Result<(MjModel, MechanismIds)> {
-    let (mut spec, motor) = composed(scene, gripper, protocol)?;
-    let model = spec.compile().map_err(|e| anyhow!("{}: MuJoCo cannot compile the scene with this gripper: {e}", gripper.interface.display()))?;
+/// Attaches `gripper`'s MJCF whole into the mount frame of `spec`'s hand, with the interface's
+/// choices applied: the protocol's `contact` on its colliding geoms (with `contact: protocol`),
+/// and its closing actuator driven as the protocol drives fingers.
+pub(super) fn attach(spec: &mut MjSpec, gripper: &MjcfGripper, protocol: &Protocol, contact: &Contact) -> Result<()> {
+    let mut hand = MjSpec::from_xml(&gripper.mjcf).map_err(|e| anyhow!("{}: MuJoCo cannot read this MJCF: {e}", gripper.mjcf.display()))?;
+    check_names(&hand, gripper)?;
+    // The protocol's physics is the scene's: the MJCF's <option> (the Menagerie 2F-85 asks for
+    // elliptic cones and impratio 10) gives way to it, as MuJoCo's attach would keep it anyway.
+    *hand.option_mut() = spec.option().clone();
+    if gripper.contact == GripperContact::Protocol {
+        hand.geom_iter_mut().filter(|g| g.contype() != 0 || g.conaffinity() != 0).for_each(|geom| contact.give(geom));
+    }
+    let mount = spec.frame_mut(names::GRIPPER_MOUNT).ok_or_else(|| anyhow!("scene has no frame named {}", names::GRIPPER_MOUNT))?;
+    mount.attach_by_deep_copy(&mut hand, PREFIX, "").map_err(|e| anyhow!("{}: MuJoCo cannot attach this gripper: {e}", gripper.mjcf.display()))?;
+    drive(spec, gripper, protocol)
+}
+
+/// Where the attached gripper's pads, actuator and bodies are in the compiled `model`.
+pub(super) fn mechanism(model: &MjModel, gripper: &MjcfGripper, protocol: &Protocol) -> Result<MechanismIds> {
     let geom = |name: &String| model.name_to_id(MjtObjBase::mjOBJ_GEOM, &MjcfGripper::scene_name(name)).ok_or_else(|| gripper.missing("pad geom", name));
     let pads = [gripper.pads[0].iter().map(geom).collect::<Result<Vec<_>>>()?, gripper.pads[1].iter().map(geom).collect::<Result<Vec<_>>>()?];
     let actuator = model
@@ -33,44 +49,16 @@ pub fn compile(scene: &str, gripper: &MjcfGripper, protocol: &Protocol) -> Resul
     let hand_body = model.name_to_id(MjtObjBase::mjOBJ_BODY, names::HAND).ok_or_else(|| anyhow!("scene has no body named {}", names::HAND))?;
     let roots = model.body_rootid();
     let bodies = (0..roots.len()).filter(|&b| b != hand_body && roots[b] as usize == hand_body).collect();
-    let mechanism = MechanismIds {
+    Ok(MechanismIds {
         pads,
         actuator,
         open_ctrl: gripper.actuator.open,
         closed_ctrl: gripper.actuator.closed,
         pad_force_per_unit: gripper.actuator.pad_force_per_unit,
-        motor,
+        motor: matches!(protocol.physics.finger_drive, FingerDrive::Motor),
         stroke: gripper.stroke,
         bodies,
-    };
-    Ok((model, mechanism))
-}
-
-/// The scene's spec with `gripper` attached and set up for `protocol`; true when its actuator
-/// became a motor.
-fn composed(scene: &str, gripper: &MjcfGripper, protocol: &Protocol) -> Result<(MjSpec, bool)> {
-    let mut spec = MjSpec::from_xml_string(scene).map_err(|e| anyhow!("MuJoCo rejected the scene: {e}"))?;
-    let mut hand = MjSpec::from_xml(&gripper.mjcf).map_err(|e| anyhow!("{}: MuJoCo cannot read this MJCF: {e}", gripper.mjcf.display()))?;
-    check_names(&hand, gripper)?;
-    // The protocol's physics is the scene's: the MJCF's <option> (the Menagerie 2F-85 asks for
-    // elliptic cones and impratio 10) gives way to it, as MuJoCo's attach would keep it anyway.
-    *hand.option_mut() = spec.option().clone();
-    if gripper.contact == GripperContact::Protocol {
-        give_the_protocol_contact(&spec, &mut hand)?;
-    }
-    let mount = spec.frame_mut(names::GRIPPER_MOUNT).ok_or_else(|| anyhow!("scene has no frame named {}", names::GRIPPER_MOUNT))?;
-    mount.attach_by_deep_copy(&mut hand, PREFIX, "").map_err(|e| anyhow!("{}: MuJoCo cannot attach this gripper: {e}", gripper.mjcf.display()))?;
-    let motor = drive(&mut spec, gripper, protocol)?;
-    Ok((spec, motor))
-}
-
-/// The whole scene with `gripper` attached, as one MJCF (what `mjgrasp scene` writes into
-/// `folder`, which the scene's own files are relative to).
-pub fn scene_with_gripper_xml(scene: &str, gripper: &MjcfGripper, protocol: &Protocol, folder: &std::path::Path) -> Result<String> {
-    let (mut spec, _) = composed(scene, gripper, protocol)?;
-    spec.set_modelfiledir(&format!("{}/", folder.display()));
-    spec.compile().map_err(|e| anyhow!("{}: MuJoCo cannot compile the scene with this gripper: {e}", gripper.interface.display()))?;
-    spec.save_xml_string(1 << 24).map_err(|e| anyhow!("MuJoCo cannot write the scene: {e}"))
+    })
 }
 
 /// Refuses an interface that names an actuator or a pad the MJCF does not have.
@@ -84,11 +72,11 @@ fn check_names(hand: &MjSpec, gripper: &MjcfGripper) -> Result<()> {
     Ok(())
 }
 
-/// Sets the closing actuator up for the protocol's finger drive; true when it became a motor.
+/// Sets the closing actuator up for the protocol's finger drive.
 /// A `motor` drive commands a force each step, so the actuator becomes a force motor (gain 1,
 /// no bias) whose limit is the protocol's finger-force cap; a `force_limited_position` drive keeps
 /// the gripper's own servo, its force capped where the pads press with the grip force.
-fn drive(spec: &mut MjSpec, gripper: &MjcfGripper, protocol: &Protocol) -> Result<bool> {
+fn drive(spec: &mut MjSpec, gripper: &MjcfGripper, protocol: &Protocol) -> Result<()> {
     let name = MjcfGripper::scene_name(&gripper.actuator.name);
     let actuator = spec.actuator_mut(&name).ok_or_else(|| gripper.missing("actuator", &gripper.actuator.name))?;
     let per_unit = gripper.actuator.pad_force_per_unit;
@@ -104,28 +92,12 @@ fn drive(spec: &mut MjSpec, gripper: &MjcfGripper, protocol: &Protocol) -> Resul
             *actuator.ctrlrange_mut() = [-limit, limit];
             actuator.set_ctrllimited(mjtLimited::mjLIMITED_TRUE);
             actuator.set_forcelimited(mjtLimited::mjLIMITED_FALSE);
-            Ok(true)
         }
         FingerDrive::ForceLimitedPosition { .. } => {
             let cap = protocol.grip_force / per_unit;
             *actuator.forcerange_mut() = [-cap, cap];
             actuator.set_forcelimited(mjtLimited::mjLIMITED_TRUE);
-            Ok(false)
         }
-    }
-}
-
-/// Every colliding geom of the gripper gets the scene's default contact (the protocol's friction,
-/// solref, solimp and condim) at priority 0, as every bundled hand has.
-fn give_the_protocol_contact(scene: &MjSpec, hand: &mut MjSpec) -> Result<()> {
-    let main = scene.default("main").ok_or_else(|| anyhow!("scene has no main default"))?.geom();
-    let (friction, solref, solimp, condim) = (*main.friction(), *main.solref(), *main.solimp(), main.condim());
-    for geom in hand.geom_iter_mut().filter(|g| g.contype() != 0 || g.conaffinity() != 0) {
-        *geom.friction_mut() = friction;
-        *geom.solref_mut() = solref;
-        *geom.solimp_mut() = solimp;
-        geom.set_condim(condim);
-        geom.set_priority(0);
     }
     Ok(())
 }

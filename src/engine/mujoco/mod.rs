@@ -1,13 +1,16 @@
-//! MuJoCo: the compiled MJCF scene ([`World`], shared by the workers) and a worker's simulation
-//! state over it ([`MujocoEngine`]). The hand is a free body welded (softly) to a mocap target;
-//! the fingers are slide joints driven by the protocol's actuators, or the pads of an MJCF
-//! gripper ([`attach`]) moved by its own actuator; gravity acts on the object only, through
-//! `xfrc_applied` (crate::scene). [`neutral`] reads the scene for other engines, [`drawn`] an
-//! MJCF gripper's bodies for replays.
+//! MuJoCo: the scene built with MuJoCo's model editing ([`scene`]), compiled once ([`World`],
+//! shared by the workers), and a worker's simulation state over it ([`MujocoEngine`]). The hand
+//! is a free body welded (softly) to a mocap target; the fingers are slide joints driven by the
+//! protocol's actuators, or the pads of an MJCF gripper ([`attach`]) moved by its own actuator;
+//! gravity acts on the object only, through `xfrc_applied`. [`neutral`] reads the scene for
+//! other engines, [`drawn`] an MJCF gripper's bodies for replays.
 
 pub mod attach;
+pub mod contact;
 pub mod drawn;
+pub mod hand;
 pub mod neutral;
+pub mod scene;
 
 use std::sync::Arc;
 
@@ -82,24 +85,16 @@ pub struct World {
 }
 
 impl World {
-    /// The compiled scene of `xml` (from [`crate::scene::scene_xml`]), with an MJCF gripper
-    /// attached into its hand body.
-    pub fn compile(xml: &str, gripper: &Gripper, protocol: &Protocol) -> Result<Self> {
-        match gripper.attached_mjcf() {
-            None => World::from_xml(xml),
-            Some(mjcf) => {
-                keep_mujoco_messages_on_the_console();
-                let (model, mechanism) = attach::compile(xml, mjcf, protocol)?;
-                World::from_model(model, Some(mechanism))
-            }
-        }
-    }
-
-    /// A scene with a bundled or URDF gripper, compiled from its MJCF text.
-    pub fn from_xml(xml: &str) -> Result<Self> {
+    /// The compiled scene of `spec` (from [`scene::scene_spec`]), with an MJCF gripper's
+    /// mechanism found in it.
+    pub fn compile(mut spec: MjSpec, gripper: &Gripper, protocol: &Protocol) -> Result<Self> {
         keep_mujoco_messages_on_the_console();
-        let model = MjModel::from_xml_string(xml).map_err(|e| anyhow!("MuJoCo rejected the scene: {e}"))?;
-        World::from_model(model, None)
+        let model = spec.compile().map_err(|e| match gripper.attached_mjcf() {
+            Some(mjcf) => anyhow!("{}: MuJoCo cannot compile the scene with this gripper: {e}", mjcf.interface.display()),
+            None => anyhow!("MuJoCo rejected the scene: {e}"),
+        })?;
+        let mechanism = gripper.attached_mjcf().map(|mjcf| attach::mechanism(&model, mjcf, protocol)).transpose()?;
+        World::from_model(model, mechanism)
     }
 
     fn from_model(model: MjModel, mechanism: Option<MechanismIds>) -> Result<Self> {

@@ -30,8 +30,6 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 
-use crate::scene::names;
-
 /// What records say of the protocol's `finger_damping` on an MJCF gripper: its mechanism moves
 /// with the damping its MJCF gives its joints (the slide fingers take the protocol's).
 pub const FINGER_DAMPING_NOT_APPLIED: &str = "finger_damping: the MJCF's own joint damping acts";
@@ -199,26 +197,6 @@ impl MjcfGripper {
     /// The scene's name of one of the gripper's elements.
     pub fn scene_name(name: &str) -> String {
         format!("{PREFIX}{name}")
-    }
-
-    /// The hand body of the scene: a free body in the grasp frame with the `tcp` site and the
-    /// frame the MJCF is attached to.
-    pub(super) fn hand_body(&self) -> String {
-        let [x, y, z] = self.mount.pos;
-        let [qw, qx, qy, qz] = self.mount.quat;
-        let [tx, ty, tz] = self.tcp;
-        format!(
-            r#"<body name="{hand}" pos="@HAND_POS@" quat="@HAND_QUAT@" gravcomp="1">
-  <freejoint name="hand_free"/>
-  <inertial pos="0 0 0" mass="0.05" diaginertia="1e-5 1e-5 1e-5"/>
-  <site name="{tcp}" pos="{tx} {ty} {tz}" size="0.003"/>
-  <frame name="{mount}" pos="{x} {y} {z}" quat="{qw} {qx} {qy} {qz}"/>
-</body>
-"#,
-            hand = names::HAND,
-            tcp = names::TCP_SITE,
-            mount = names::GRIPPER_MOUNT,
-        )
     }
 
     /// Refuses a name the interface gives that the MJCF does not have, naming it.

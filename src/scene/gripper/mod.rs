@@ -10,11 +10,11 @@
 pub mod mjcf;
 pub mod urdf;
 
-use std::borrow::Cow;
-
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_editing::MjtOrientation;
 use serde::{Deserialize, Serialize};
 
 pub use mjcf::MjcfGripper;
@@ -36,7 +36,8 @@ pub struct Model {
     pub name: &'static str,
     /// Recorded in reports; its version goes up when the model's geometry changes.
     pub description: &'static str,
-    template: &'static str,
+    /// Its MJCF document (`mjcf/`): the free `hand` body in the grasp frame.
+    pub document: &'static str,
     /// Each finger's opening, m (half the published stroke).
     pub stroke: f64,
     /// Published grip force range per finger, N.
@@ -53,7 +54,7 @@ pub const MODELS: [(Named, Model); 3] = [
         Model {
             name: "franka",
             description: "franka v2 (mjcf/franka_hand.xml, rounded fingertips)",
-            template: include_str!("../../../mjcf/franka_hand.xml"),
+            document: include_str!("../../../mjcf/franka_hand.xml"),
             stroke: 0.04,
             force_range: [0.0, 140.0],
             fingertip_depth: 0.1122,
@@ -65,7 +66,7 @@ pub const MODELS: [(Named, Model); 3] = [
         Model {
             name: "robotiq-2f-85",
             description: "robotiq-2f-85 v1 (mjcf/robotiq_2f85.xml, parallel jaws at the four-bar's mid height)",
-            template: include_str!("../../../mjcf/robotiq_2f85.xml"),
+            document: include_str!("../../../mjcf/robotiq_2f85.xml"),
             stroke: 0.0425,
             force_range: [20.0, 235.0],
             fingertip_depth: 0.15615,
@@ -77,7 +78,7 @@ pub const MODELS: [(Named, Model); 3] = [
         Model {
             name: "robotiq-2f-140",
             description: "robotiq-2f-140 v1 (mjcf/robotiq_2f140.xml, parallel jaws at the four-bar's mid height)",
-            template: include_str!("../../../mjcf/robotiq_2f140.xml"),
+            document: include_str!("../../../mjcf/robotiq_2f140.xml"),
             stroke: 0.07,
             force_range: [10.0, 125.0],
             fingertip_depth: 0.2238,
@@ -265,25 +266,6 @@ impl Gripper {
         }
     }
 
-    /// The hand body, `@…@` tokens still in place (an MJCF gripper's is the body it is attached to).
-    pub fn body_template(&self) -> Cow<'_, str> {
-        match self {
-            Gripper::Named(n) => {
-                let template = n.model().template;
-                Cow::Borrowed(template.split_once("-->").map_or(template, |(_, body)| body))
-            }
-            Gripper::Urdf(g) => Cow::Borrowed(&g.body),
-            Gripper::Mjcf(g) => Cow::Owned(g.hand_body()),
-        }
-    }
-
-    pub fn assets(&self) -> &str {
-        match self {
-            Gripper::Named(_) | Gripper::Mjcf(_) => "",
-            Gripper::Urdf(g) => &g.assets,
-        }
-    }
-
     /// The MJCF gripper to attach into the scene's hand body, if this is one.
     pub fn attached_mjcf(&self) -> Option<&MjcfGripper> {
         match self {
@@ -319,29 +301,22 @@ impl Gripper {
     }
 
     /// Axis-aligned boxes covering a bundled hand's collision geoms with the fingers open, as
-    /// (centre, half size) in the hand frame, read from its MJCF so that no other copy of its
-    /// dimensions exists: boxes as written, capsules (written with `fromto`) by their bounding
-    /// boxes; tilted boxes are left out. Empty for a URDF gripper.
+    /// (centre, half size) in the hand frame, read from its MJCF as MuJoCo parses it, so that no
+    /// other copy of its dimensions exists: boxes as written, capsules (written with `fromto`) by
+    /// their bounding boxes; turned boxes are left out. Empty for a URDF or MJCF gripper.
     pub fn open_hand_boxes(&self) -> Vec<([f64; 3], [f64; 3])> {
-        let Gripper::Named(_) = self else { return Vec::new() };
-        let numbers = |line: &str, name: &str| -> Vec<f64> {
-            let start = line.find(&format!(" {name}=\"")).expect("hand geom has the attribute") + name.len() + 3;
-            let value = &line[start..start + line[start..].find('"').expect("attribute is closed")];
-            value.split_whitespace().map(|v| v.parse().expect("numeric attribute")).collect()
-        };
-        let template = self.body_template();
-        let geoms = template.lines().filter(|line| line.contains("<geom") && !line.contains("euler="));
-        geoms
-            .filter_map(|line| {
-                if line.contains("type=\"box\"") {
-                    let (pos, size) = (numbers(line, "pos"), numbers(line, "size"));
-                    Some(([pos[0], pos[1], pos[2]], [size[0], size[1], size[2]]))
-                } else if line.contains("type=\"capsule\"") {
-                    let (ends, radius) = (numbers(line, "fromto"), numbers(line, "size")[0]);
-                    Some(([0, 1, 2].map(|i| (ends[i] + ends[i + 3]) / 2.0), [0, 1, 2].map(|i| (ends[i] - ends[i + 3]).abs() / 2.0 + radius)))
-                } else {
-                    None
+        let Gripper::Named(named) = self else { return Vec::new() };
+        let spec = MjSpec::from_xml_string(named.model().document).expect("a bundled hand is valid MJCF");
+        spec.geom_iter()
+            .filter_map(|geom| match geom.type_() {
+                MjtGeomBase::mjGEOM_BOX if geom.alt().type_ == MjtOrientation::mjORIENTATION_QUAT && *geom.quat() == [1.0, 0.0, 0.0, 0.0] => {
+                    Some((*geom.pos(), *geom.size()))
                 }
+                MjtGeomBase::mjGEOM_CAPSULE if !geom.fromto()[0].is_nan() => {
+                    let (ends, radius) = (geom.fromto(), geom.size()[0]);
+                    Some(([0, 1, 2].map(|i| (ends[i] + ends[i + 3]) / 2.0), [0, 1, 2].map(|i| (ends[i] - ends[i + 3]).abs() / 2.0 + radius)))
+                }
+                _ => None,
             })
             .collect()
     }

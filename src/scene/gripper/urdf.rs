@@ -1,6 +1,8 @@
-//! A parallel-jaw gripper described by a URDF and a small spec file, turned into the MJCF shape
-//! of the bundled grippers — a free `hand` body whose frame is the grasp frame, two fingers on
-//! slide joints whose value is each finger's opening (0 closed … stroke open), and a `tcp` site.
+//! A parallel-jaw gripper described by a URDF and a small spec file, read into the shape of the
+//! bundled grippers — a free `hand` body whose frame is the grasp frame, two fingers on slide
+//! joints whose value is each finger's opening (0 closed … stroke open), and a `tcp` site — as
+//! plain data ([`UrdfHand`]) that MuJoCo's scene builds element by element
+//! (`engine::mujoco::hand`).
 //!
 //! The spec (JSON, paths relative to it):
 //! ```json
@@ -11,7 +13,6 @@
 //! `grasp_frame` is the pose of the frame grasps are given in, in the base link; `open` says which
 //! joint limit is the open one; `tcp` (in the grasp frame) is where the fingertips meet.
 
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, anyhow, bail};
@@ -19,9 +20,8 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
 use crate::geometry::pose::mj_quat;
-use crate::scene::names;
 
-/// A URDF gripper compiled to an MJCF body template.
+/// A URDF gripper, read and checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfGripper {
     pub name: String,
@@ -33,11 +33,65 @@ pub struct UrdfGripper {
     pub stroke: f64,
     /// Where the fingertips meet, along the approach axis of the grasp frame, m.
     pub tcp_depth: f64,
-    /// The hand body with `@HAND_POS@`, `@HAND_QUAT@` and `@FINGER_DAMPING@` tokens.
-    pub(super) body: String,
-    /// `<mesh>` assets the body uses.
-    pub(super) assets: String,
+    /// The hand in the grasp frame, as the scene builds it.
+    pub hand: UrdfHand,
 }
+
+/// The hand's base (the grasp frame's body) and its two fingers with each open by the stroke.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfHand {
+    pub base: UrdfPart,
+    /// Where the fingertips meet, in the grasp frame.
+    pub tcp: [f64; 3],
+    pub fingers: Box<[UrdfFinger; 2]>,
+}
+
+/// A finger: its link's frame with the finger open, in the grasp frame, and the direction it
+/// opens along (in that frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfFinger {
+    pub pos: [f64; 3],
+    pub quat: [f64; 4],
+    pub opening_axis: [f64; 3],
+    pub link: UrdfPart,
+}
+
+/// One link's mass and collision shapes, in its body's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfPart {
+    pub inertial: UrdfInertial,
+    pub shapes: Vec<UrdfShape>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfInertial {
+    pub pos: [f64; 3],
+    pub mass: f64,
+    /// Principal moments, kg·m², about axes aligned with the body's.
+    pub diagonal: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfShape {
+    pub name: String,
+    pub geometry: UrdfGeometry,
+    pub pos: [f64; 3],
+    pub quat: [f64; 4],
+}
+
+/// A collision shape as MuJoCo sizes it (half extents and half lengths).
+#[derive(Debug, Clone, PartialEq)]
+pub enum UrdfGeometry {
+    Box { half: [f64; 3] },
+    Cylinder { radius: f64, half_length: f64 },
+    Capsule { radius: f64, half_length: f64 },
+    Sphere { radius: f64 },
+    Mesh { file: PathBuf, scale: [f64; 3] },
+}
+
+/// Masses given to a massless base link and finger link, kg.
+const BASE_DEFAULT_MASS: f64 = 0.5;
+const FINGER_DEFAULT_MASS: f64 = 0.02;
 
 #[derive(Deserialize)]
 struct Spec {
@@ -85,32 +139,25 @@ pub fn read_urdf_gripper(spec_path: &Path) -> Result<UrdfGripper> {
     let urdf_path = base.join(&spec.urdf);
     let robot = urdf_rs::read_file(&urdf_path).map_err(|e| anyhow!("{}: not a readable URDF: {e}", urdf_path.display()))?;
     compile(&spec, &robot, urdf_path.parent().unwrap_or(Path::new("."))).with_context(|| format!("gripper {} ({})", spec.name, spec_path.display())).map(
-        |(body, assets)| UrdfGripper {
+        |hand| UrdfGripper {
             name: spec.name.clone(),
             spec: spec_path.to_path_buf(),
             urdf: urdf_path.clone(),
             grip_force: spec.grip_force,
             stroke: spec.stroke,
             tcp_depth: spec.tcp[2],
-            body,
-            assets,
+            hand,
         },
     )
 }
 
-fn compile(spec: &Spec, robot: &urdf_rs::Robot, urdf_dir: &Path) -> Result<(String, String)> {
+fn compile(spec: &Spec, robot: &urdf_rs::Robot, urdf_dir: &Path) -> Result<UrdfHand> {
     let link = |name: &str| robot.links.iter().find(|l| l.name == name).ok_or_else(|| anyhow!("the URDF has no link {name}"));
     let base = link(&spec.base_link)?;
     let grasp = isometry(spec.grasp_frame.xyz, spec.grasp_frame.rpy);
     let to_grasp = grasp.inverse();
-    let mut assets = String::new();
-    let mut body = String::new();
-    let _ = writeln!(body, r#"<body name="{}" pos="@HAND_POS@" quat="@HAND_QUAT@" gravcomp="1">"#, names::HAND);
-    let _ = writeln!(body, r#"  <freejoint name="hand_free"/>"#);
-    write_inertial(&mut body, &base.inertial, &to_grasp, "  ", 0.5);
-    write_geoms(&mut body, &mut assets, base, &to_grasp, "hand", urdf_dir, "  ")?;
-    let _ = writeln!(body, r#"  <site name="{}" pos="{} {} {}" size="0.003"/>"#, names::TCP_SITE, spec.tcp[0], spec.tcp[1], spec.tcp[2]);
-    for (joint_name, finger) in spec.fingers.iter().zip([names::FINGER_LEFT, names::FINGER_RIGHT]) {
+    let mut fingers = Vec::with_capacity(2);
+    for joint_name in &spec.fingers {
         let joint = robot.joints.iter().find(|j| &j.name == joint_name).ok_or_else(|| anyhow!("the URDF has no joint {joint_name}"))?;
         if joint.joint_type != urdf_rs::JointType::Prismatic {
             bail!("joint {joint_name} is not prismatic");
@@ -129,69 +176,58 @@ fn compile(spec: &Spec, robot: &urdf_rs::Robot, urdf_dir: &Path) -> Result<(Stri
         };
         // The finger link's frame with the finger open, in the grasp frame.
         let open = to_grasp * urdf_isometry(&joint.origin) * Translation3::from(axis * open_q);
-        let t = open.translation.vector;
-        let q = mj_quat(&open.rotation).map(|v| v.to_string()).join(" ");
-        // The joint axis is given in the joint frame, which the finger body keeps.
-        let a = opening_axis;
-        let _ = writeln!(body, r#"  <body name="{finger}" pos="{} {} {}" quat="{q}" gravcomp="1">"#, t.x, t.y, t.z);
-        let _ = writeln!(
-            body,
-            r#"    <joint name="{finger}" type="slide" axis="{} {} {}" ref="{s}" range="0 {s}" damping="@FINGER_DAMPING@"/>"#,
-            a.x,
-            a.y,
-            a.z,
-            s = spec.stroke
-        );
         let child = link(&joint.child.link)?;
-        write_inertial(&mut body, &child.inertial, &Isometry3::identity(), "    ", 0.02);
-        write_geoms(&mut body, &mut assets, child, &Isometry3::identity(), "finger", urdf_dir, "    ")?;
-        let _ = writeln!(body, "  </body>");
+        fingers.push(UrdfFinger {
+            pos: open.translation.vector.into(),
+            quat: mj_quat(&open.rotation),
+            // The joint axis is given in the joint frame, which the finger body keeps.
+            opening_axis: opening_axis.into(),
+            link: part(child, &Isometry3::identity(), "finger", urdf_dir, FINGER_DEFAULT_MASS)?,
+        });
     }
-    let _ = writeln!(body, "</body>");
-    Ok((body, assets))
+    let fingers: [UrdfFinger; 2] = fingers.try_into().unwrap_or_else(|_| unreachable!("a spec names two finger joints"));
+    Ok(UrdfHand { base: part(base, &to_grasp, "hand", urdf_dir, BASE_DEFAULT_MASS)?, tcp: spec.tcp, fingers: Box::new(fingers) })
+}
+
+/// A link's inertial and collision shapes in `frame`, its geoms named `{class}_{link}_{k}`.
+fn part(link: &urdf_rs::Link, frame: &Isometry3<f64>, class: &str, urdf_dir: &Path, default_mass: f64) -> Result<UrdfPart> {
+    if link.collision.is_empty() {
+        bail!("link {} has no collision geometry", link.name);
+    }
+    let shapes = link.collision.iter().enumerate().map(|(k, collision)| shape(link, k, collision, frame, class, urdf_dir)).collect::<Result<_>>()?;
+    Ok(UrdfPart { inertial: inertial(&link.inertial, frame, default_mass), shapes })
 }
 
 /// The link's inertial (rotated inertia axes are kept as given: the URDF's inertial rpy is
 /// ignored); a massless link gets `default_mass` spread over a 2 cm sphere.
-fn write_inertial(body: &mut String, inertial: &urdf_rs::Inertial, frame: &Isometry3<f64>, indent: &str, default_mass: f64) {
+fn inertial(inertial: &urdf_rs::Inertial, frame: &Isometry3<f64>, default_mass: f64) -> UrdfInertial {
     let pos = frame * nalgebra::Point3::from(inertial.origin.xyz.0);
     let i = &inertial.inertia;
-    let (mass, diag) = if inertial.mass.value > 0.0 {
+    let (mass, diagonal) = if inertial.mass.value > 0.0 {
         (inertial.mass.value, [i.ixx.max(1e-8), i.iyy.max(1e-8), i.izz.max(1e-8)])
     } else {
         (default_mass, [0.4 * default_mass * 0.01f64.powi(2); 3])
     };
-    let _ = writeln!(body, r#"{indent}<inertial pos="{} {} {}" mass="{mass}" diaginertia="{} {} {}"/>"#, pos.x, pos.y, pos.z, diag[0], diag[1], diag[2]);
+    UrdfInertial { pos: pos.coords.into(), mass, diagonal }
 }
 
-fn write_geoms(body: &mut String, assets: &mut String, link: &urdf_rs::Link, frame: &Isometry3<f64>, class: &str, urdf_dir: &Path, indent: &str) -> Result<()> {
-    if link.collision.is_empty() {
-        bail!("link {} has no collision geometry", link.name);
-    }
-    for (k, collision) in link.collision.iter().enumerate() {
-        let pose = frame * urdf_isometry(&collision.origin);
-        let t = pose.translation.vector;
-        let placement = format!(r#"pos="{} {} {}" quat="{}""#, t.x, t.y, t.z, mj_quat(&pose.rotation).map(|v| v.to_string()).join(" "));
-        let shape = match &collision.geometry {
-            urdf_rs::Geometry::Box { size } => format!(r#"type="box" size="{} {} {}""#, size.0[0] / 2.0, size.0[1] / 2.0, size.0[2] / 2.0),
-            urdf_rs::Geometry::Cylinder { radius, length } => format!(r#"type="cylinder" size="{radius} {}""#, length / 2.0),
-            urdf_rs::Geometry::Capsule { radius, length } => format!(r#"type="capsule" size="{radius} {}""#, length / 2.0),
-            urdf_rs::Geometry::Sphere { radius } => format!(r#"type="sphere" size="{radius}""#),
-            urdf_rs::Geometry::Mesh { filename, scale } => {
-                if filename.contains("://") {
-                    bail!("link {}: mesh {filename}: only paths relative to the URDF are supported", link.name);
-                }
-                let file = urdf_dir.join(filename);
-                if !file.is_file() {
-                    bail!("link {}: mesh {} not found", link.name, file.display());
-                }
-                let s = scale.map_or([1.0; 3], |v| v.0);
-                let mesh = format!("{}_{}_{k}", class, link.name);
-                let _ = writeln!(assets, r#"    <mesh name="{mesh}" file="{}" scale="{} {} {}"/>"#, file.display(), s[0], s[1], s[2]);
-                format!(r#"type="mesh" mesh="{mesh}""#)
+fn shape(link: &urdf_rs::Link, k: usize, collision: &urdf_rs::Collision, frame: &Isometry3<f64>, class: &str, urdf_dir: &Path) -> Result<UrdfShape> {
+    let pose = frame * urdf_isometry(&collision.origin);
+    let geometry = match &collision.geometry {
+        urdf_rs::Geometry::Box { size } => UrdfGeometry::Box { half: size.0.map(|s| s / 2.0) },
+        urdf_rs::Geometry::Cylinder { radius, length } => UrdfGeometry::Cylinder { radius: *radius, half_length: length / 2.0 },
+        urdf_rs::Geometry::Capsule { radius, length } => UrdfGeometry::Capsule { radius: *radius, half_length: length / 2.0 },
+        urdf_rs::Geometry::Sphere { radius } => UrdfGeometry::Sphere { radius: *radius },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            if filename.contains("://") {
+                bail!("link {}: mesh {filename}: only paths relative to the URDF are supported", link.name);
             }
-        };
-        let _ = writeln!(body, r#"{indent}<geom name="{}_{}_{k}" class="{class}" {shape} {placement}/>"#, class, link.name);
-    }
-    Ok(())
+            let file = urdf_dir.join(filename);
+            if !file.is_file() {
+                bail!("link {}: mesh {} not found", link.name, file.display());
+            }
+            UrdfGeometry::Mesh { file, scale: scale.map_or([1.0; 3], |v| v.0) }
+        }
+    };
+    Ok(UrdfShape { name: format!("{}_{}_{k}", class, link.name), geometry, pos: pose.translation.vector.into(), quat: mj_quat(&pose.rotation) })
 }

@@ -287,7 +287,7 @@ impl<'w, 'e> Sim<'w, 'e> {
         self.measurements.closed_gap = Some(gap);
         let touching = self.finger_contacts();
         self.measurements.contacts_after_close = Some(touching.iter().sum());
-        // The object starts at the world frame (scene_xml), so its orientation is the turn since.
+        // The object starts at the world frame (engine::mujoco::scene), so its orientation is the turn since.
         self.measurements.closing_rotation = Some(self.object_com_pose().rotation.angle());
         self.record_reference();
         match touching {
