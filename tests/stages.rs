@@ -3,11 +3,11 @@
 //! stage that returned at once, or ran without its motion, fails here (the batch tests cannot
 //! see it: a later `hold_until` makes up the steps, and robust ≤ success holds either way).
 
-use mjgrasp::engine::{EngineKind, ObjectWorld};
+use mjgrasp::engine::{Engine, EngineKind, ObjectWorld};
 use mjgrasp::geometry::decomposition::Decomposition;
 use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
-use mjgrasp::protocol::{AxisFrame, Centre, Phase, Pivot, Protocol, Running, Stage, StageId};
+use mjgrasp::protocol::{AxisFrame, Centre, FailedAt, Phase, Pivot, Protocol, Running, Stage, StageId};
 use mjgrasp::scene::ObjectModel;
 use mjgrasp::scene::gripper::Gripper;
 use mjgrasp::sim::trial::{Frame, TrialOutcome, run_trial_traced};
@@ -33,6 +33,18 @@ fn run(stage: Stage) -> Run {
 /// `preset`'s physics with [close, `stages`…] as its trial; the frames of the stage at position
 /// `watched` (close is 0). The protocol must pass the checks a protocol file would.
 fn run_stages(preset: &str, stages: Vec<Stage>, watched: usize) -> Run {
+    let protocol = protocol_of(preset, stages);
+    let mut engine = box_world(HALF, MASS, &protocol);
+    let tcp = engine.layout().tcp.z;
+    let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    assert!(outcome.failure.is_none(), "the box stays held: {outcome:?}");
+    let id = StageId { phase: Phase::Trial, index: watched };
+    let frames = frames.into_iter().filter(|f| f.running == Running::Stage(id)).collect();
+    Run { outcome, frames, protocol, tcp }
+}
+
+/// `preset`'s physics with [close, `stages`…] as its trial and nothing after it.
+fn protocol_of(preset: &str, stages: Vec<Stage>) -> Protocol {
     let mut protocol = Protocol::preset(preset).unwrap();
     protocol.stages = std::iter::once(Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 }).chain(stages).collect();
     protocol.robustness.clear();
@@ -40,20 +52,24 @@ fn run_stages(preset: &str, stages: Vec<Stage>, watched: usize) -> Run {
     protocol.perturbation_scale = None;
     protocol.check_contact_each_stage = false;
     protocol.check().unwrap();
-    let corners: Vec<[f64; 3]> = (0..8).map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -HALF[a] } else { HALF[a] })).collect();
-    let [x, y, z] = HALF.map(|h| 2.0 * h);
-    let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (MASS / 12.0);
+    protocol
+}
+
+/// A box of half extents `half` and `mass` at the origin, with the Franka hand, for `protocol`.
+fn box_world(half: [f64; 3], mass: f64, protocol: &Protocol) -> Box<dyn Engine> {
+    let corners: Vec<[f64; 3]> = (0..8).map(|i| [0, 1, 2].map(|a| if i >> a & 1 == 0 { -half[a] } else { half[a] })).collect();
+    let [x, y, z] = half.map(|h| 2.0 * h);
+    let inertia = Matrix3::from_diagonal(&Vector3::new(y * y + z * z, x * x + z * z, x * x + y * y)) * (mass / 12.0);
     let hulls = Decomposition { hulls: vec![corners] };
-    let mass = MassProperties { mass: MASS, com: [0.0; 3], inertia };
+    let mass = MassProperties { mass, com: [0.0; 3], inertia };
     let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass, volume: x * y * z, friction: 1.0, visual_mesh_file: None };
-    let mut engine = ObjectWorld::build(&object, &protocol, &Gripper::default(), EngineKind::Mujoco).unwrap().instance();
-    let tcp = engine.layout().tcp.z;
-    let grasp = Pose::new(Vector3::new(0.0, 0.0, tcp), Vector3::new(std::f64::consts::PI, 0.0, 0.0));
-    let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &grasp, 7, 1_000_000, 1);
-    assert!(outcome.failure.is_none(), "the box stays held: {outcome:?}");
-    let id = StageId { phase: Phase::Trial, index: watched };
-    let frames = frames.into_iter().filter(|f| f.running == Running::Stage(id)).collect();
-    Run { outcome, frames, protocol, tcp }
+    ObjectWorld::build(&object, protocol, &Gripper::default(), EngineKind::Mujoco).unwrap().instance()
+}
+
+/// The hand from above (approaching along −z) with its TCP, `tcp` along its approach axis, at
+/// `offset` from the box's centre.
+fn from_above(tcp: f64, offset: Vector3<f64>) -> Pose {
+    Pose::new(Vector3::new(0.0, 0.0, tcp) + offset, Vector3::new(std::f64::consts::PI, 0.0, 0.0))
 }
 
 fn steps_of(seconds: f64, protocol: &Protocol) -> usize {
@@ -215,4 +231,43 @@ fn hold_until_runs_to_its_step() {
     let Run { outcome, frames, .. } = run(Stage::HoldUntil { step: 1500 });
     assert_eq!(outcome.steps, 1500);
     assert!(!frames.is_empty() && hand_travel(&frames) < 1e-3);
+}
+
+/// How a trial on a box ends when the close cannot hold it: the failure's stage and reason.
+fn failure_on(half: [f64; 3], mass: f64, offset: Vector3<f64>) -> (FailedAt, String, TrialOutcome) {
+    let mut protocol = protocol_of("full", vec![Stage::Hold { duration: 0.05 }]);
+    protocol.start_penetration_tolerance = Some(0.002);
+    let mut engine = box_world(half, mass, &protocol);
+    let tcp = engine.layout().tcp.z;
+    let (outcome, _) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, offset), 7, 1_000_000, 1);
+    let failure = outcome.failure.clone().unwrap_or_else(|| panic!("the trial fails: {outcome:?}"));
+    (failure.at, failure.reason, outcome)
+}
+
+#[test]
+fn an_open_hand_inside_the_box_fails_before_any_stage() {
+    // 2.5 cm lower, the palm (58.5 mm below the flange) reaches 5 mm into the box's top.
+    let (at, reason, outcome) = failure_on(HALF, MASS, Vector3::new(0.0, 0.0, -0.025));
+    assert_eq!(at, FailedAt::StartPenetration, "{reason}");
+    assert!(reason.starts_with("hand overlaps the object by"), "{reason}");
+    assert!(outcome.measurements.start_penetration > 0.002, "{:?}", outcome.measurements);
+    assert_eq!(outcome.measurements.closed_gap, None, "nothing ran");
+}
+
+#[test]
+fn closing_beside_the_box_grasps_nothing() {
+    let (at, reason, outcome) = failure_on(HALF, MASS, Vector3::new(0.0, 0.2, 0.0));
+    assert_eq!(at, FailedAt::NothingGrasped, "{reason}");
+    assert!(reason.contains("without touching the object"), "{reason}");
+    assert!(outcome.measurements.closed_gap.is_some_and(|gap| gap < 0.001), "{:?}", outcome.measurements);
+}
+
+#[test]
+fn a_box_against_one_finger_fails_the_close() {
+    // A heavy 1 cm box 3 cm off-centre along the fingers: the +x finger stops on it, the other
+    // closes fully short of it.
+    let (at, reason, outcome) = failure_on([0.005, 0.01, 0.01], 1000.0, Vector3::new(-0.03, 0.0, 0.0));
+    assert_eq!(at, FailedAt::Stage(StageId { phase: Phase::Trial, index: 0 }), "{reason}");
+    assert_eq!(reason, "the object touches only one finger after closing");
+    assert!(outcome.measurements.contacts_after_close.is_some_and(|n| n > 0), "{:?}", outcome.measurements);
 }

@@ -394,6 +394,9 @@ mod tests {
         assert_eq!(closed_on_nothing(-0.0012), "the fingers closed without touching the object (their pads pressed 1.2 mm into each other)");
         assert_eq!(closed_on_nothing(-0.00002), "the fingers closed fully without touching the object");
         assert_eq!(closed_on_nothing(0.0123), "the fingers closed to a 12.3 mm gap without touching the object");
+        // The bounds of "fully": ±0.05 mm, the first a gap, the second pads pressed together.
+        assert!(closed_on_nothing(0.00005).contains("mm gap"), "{}", closed_on_nothing(0.00005));
+        assert!(closed_on_nothing(-0.00005).contains("pressed"), "{}", closed_on_nothing(-0.00005));
     }
 
     #[test]
