@@ -3,15 +3,16 @@
 //! stage that returned at once, or ran without its motion, fails here (the batch tests cannot
 //! see it: a later `hold_until` makes up the steps, and robust ≤ success holds either way).
 
-use mjgrasp::engine::{Engine, EngineKind, ObjectWorld};
+use mjgrasp::engine::{Command, Engine, EngineKind, FingerState, HandContact, Layout, ObjectWorld};
 use mjgrasp::geometry::decomposition::Decomposition;
 use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
-use mjgrasp::protocol::{AxisFrame, Centre, FailedAt, Phase, Pivot, Protocol, Running, Stage, StageId};
+use mjgrasp::protocol::physics::FingerDrive;
+use mjgrasp::protocol::{AxisFrame, Centre, FailedAt, Phase, Pivot, Protocol, Running, Stage, StageId, SuccessRule};
 use mjgrasp::scene::ObjectModel;
 use mjgrasp::scene::gripper::Gripper;
 use mjgrasp::sim::trial::{Frame, TrialOutcome, run_trial_traced};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 
 const HALF: [f64; 3] = [0.02, 0.03, 0.03];
 const MASS: f64 = 0.1;
@@ -33,7 +34,11 @@ fn run(stage: Stage) -> Run {
 /// `preset`'s physics with [close, `stages`…] as its trial; the frames of the stage at position
 /// `watched` (close is 0). The protocol must pass the checks a protocol file would.
 fn run_stages(preset: &str, stages: Vec<Stage>, watched: usize) -> Run {
-    let protocol = protocol_of(preset, stages);
+    run_protocol(protocol_of(preset, stages), watched)
+}
+
+/// `protocol` on the box; the frames of its trial's stage at position `watched`.
+fn run_protocol(protocol: Protocol, watched: usize) -> Run {
     let mut engine = box_world(HALF, MASS, &protocol);
     let tcp = engine.layout().tcp.z;
     let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
@@ -45,8 +50,13 @@ fn run_stages(preset: &str, stages: Vec<Stage>, watched: usize) -> Run {
 
 /// `preset`'s physics with [close, `stages`…] as its trial and nothing after it.
 fn protocol_of(preset: &str, stages: Vec<Stage>) -> Protocol {
+    protocol_with(preset, std::iter::once(Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 }).chain(stages).collect())
+}
+
+/// `preset`'s physics with `stages` as its trial and nothing after it.
+fn protocol_with(preset: &str, stages: Vec<Stage>) -> Protocol {
     let mut protocol = Protocol::preset(preset).unwrap();
-    protocol.stages = std::iter::once(Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 }).chain(stages).collect();
+    protocol.stages = stages;
     protocol.robustness.clear();
     protocol.quality = None;
     protocol.perturbation_scale = None;
@@ -70,6 +80,13 @@ fn box_world(half: [f64; 3], mass: f64, protocol: &Protocol) -> Box<dyn Engine> 
 /// `offset` from the box's centre.
 fn from_above(tcp: f64, offset: Vector3<f64>) -> Pose {
     Pose::new(Vector3::new(0.0, 0.0, tcp) + offset, Vector3::new(std::f64::consts::PI, 0.0, 0.0))
+}
+
+/// The hand with its TCP at the box's centre, its approach turned `tilt` from straight down
+/// about the fingers' axis (x): the box's orientation in the hand is then no half turn.
+fn tilted(tcp: f64, tilt: f64) -> Pose {
+    let turn = std::f64::consts::PI - tilt;
+    Pose::new(-Vector3::new(0.0, -turn.sin(), turn.cos()) * tcp, Vector3::new(turn, 0.0, 0.0))
 }
 
 fn steps_of(seconds: f64, protocol: &Protocol) -> usize {
@@ -103,9 +120,14 @@ fn close_brings_both_fingers_onto_the_box() {
 
 #[test]
 fn hold_lasts_its_duration_and_keeps_the_hand_still() {
-    let Run { frames, protocol, .. } = run(Stage::Hold { duration: 0.2 });
+    let Run { frames, protocol, outcome, .. } = run(Stage::Hold { duration: 0.2 });
     assert_eq!(frames.len(), steps_of(0.2, &protocol));
     assert!(hand_travel(&frames) < 1e-3, "{}", hand_travel(&frames));
+    // The final measurements: the box stayed where the close put it, in both fingers.
+    let m = &outcome.measurements;
+    assert!(m.displacement.is_some_and(|d| (0.0..1e-3).contains(&d)), "{m:?}");
+    assert!(m.rotation.is_some_and(|r| (0.0..0.02).contains(&r)), "{m:?}");
+    assert!(m.contacts_final.is_some_and(|n| n >= 2), "{m:?}");
 }
 
 #[test]
@@ -137,6 +159,9 @@ fn translating_shakes_move_the_hand_by_their_amplitude() {
     assert_eq!(frames.len(), steps_of(0.5, &protocol));
     let travel = hand_travel(&frames);
     assert!(travel > 0.007 && travel < 0.022, "moved {travel} m for a 10 mm shake");
+    // At 2 Hz the hand is out at the quarter period and back through its start at the half.
+    let from_start = |t: f64| (frames[steps_of(t, &protocol) - 1].hand.translation.vector - frames[0].hand.translation.vector).norm();
+    assert!(from_start(0.125) > 0.007 && from_start(0.25) < 0.003, "{} m out at 1/8 s, {} m at 1/4 s", from_start(0.125), from_start(0.25));
 }
 
 #[test]
@@ -146,6 +171,10 @@ fn rotating_shakes_turn_the_hand_by_their_amplitude() {
     assert_eq!(frames.len(), steps_of(0.5, &protocol));
     let turn = hand_turn(&frames);
     assert!(turn > 0.15 && turn < 0.25, "turned {turn} rad for a 0.2 rad shake");
+    // At 2 Hz the hand has turned the positive way about the axis (in its own frame) at the
+    // quarter period and is back at the half.
+    let from_start = |t: f64| (frames[0].hand.rotation.inverse() * frames[steps_of(t, &protocol) - 1].hand.rotation).scaled_axis().x;
+    assert!(from_start(0.125) > 0.14 && from_start(0.25).abs() < 0.06, "{} rad out at 1/8 s, {} rad at 1/4 s", from_start(0.125), from_start(0.25));
 }
 
 #[test]
@@ -158,11 +187,17 @@ fn oscillations_move_the_hand_by_their_amplitude() {
         oscillations: 2,
         centre: Centre::Fixed,
     };
-    let Run { frames, protocol, .. } = run(oscillate);
-    let period_steps = (std::f64::consts::TAU * 0.05 / protocol.physics.control_dt()).floor() as usize;
-    assert_eq!(frames.len(), 2 * period_steps);
-    let travel = hand_travel(&frames);
-    assert!(travel > 0.007 && travel < 0.022, "moved {travel} m for a 10 mm oscillation");
+    // Amplitude and time constant are per unit of the trial's k (1 without a perturbation
+    // scale): k = 2 doubles both.
+    for k in [1.0, 2.0] {
+        let mut protocol = protocol_of("full", vec![oscillate.clone()]);
+        protocol.perturbation_scale = (k != 1.0).then_some([k, k]);
+        let Run { frames, protocol, .. } = run_protocol(protocol, 1);
+        let period_steps = (std::f64::consts::TAU * 0.05 * k / protocol.physics.control_dt()).floor() as usize;
+        assert_eq!(frames.len(), 2 * period_steps, "k = {k}");
+        let travel = hand_travel(&frames);
+        assert!(travel > 0.007 * k && travel < 0.022 * k, "moved {travel} m for a {} mm oscillation", 10.0 * k);
+    }
 }
 
 #[test]
@@ -270,4 +305,146 @@ fn a_box_against_one_finger_fails_the_close() {
     assert_eq!(at, FailedAt::Stage(StageId { phase: Phase::Trial, index: 0 }), "{reason}");
     assert_eq!(reason, "the object touches only one finger after closing");
     assert!(outcome.measurements.contacts_after_close.is_some_and(|n| n > 0), "{:?}", outcome.measurements);
+}
+
+#[test]
+fn a_box_sliding_down_the_pads_has_slipped() {
+    // 10 kg under gravity weighs more than the friction `full`'s 20 N grip gives (2 × 1.0 × 20 N):
+    // the box slides down between the pads, still touching both, farther than a 5 mm rule allows.
+    // The approach is tilted so that a turn measured the wrong way round is no turn by chance.
+    let mut protocol = protocol_of("full", vec![Stage::GravityOn { g: 9.81 }, Stage::Hold { duration: 0.05 }]);
+    protocol.success = SuccessRule::HeldInHand { max_displacement: 0.005, max_rotation: Some(0.1) };
+    let mut engine = box_world(HALF, 10.0, &protocol);
+    let tcp = engine.layout().tcp.z;
+    let (outcome, _) = run_trial_traced(engine.as_mut(), &protocol, &tilted(tcp, 0.2), 7, 1_000_000, 1);
+    let failure = outcome.failure.clone().unwrap_or_else(|| panic!("the box slips: {outcome:?}"));
+    assert_eq!(failure.at, FailedAt::Slipped, "{}", failure.reason);
+    assert!(failure.reason.starts_with("the object moved") && failure.reason.ends_with("(limits 5.0 mm and 5.7°)"), "{}", failure.reason);
+    let m = &outcome.measurements;
+    assert!(m.displacement.is_some_and(|d| d > 0.005 && d < 0.03), "{m:?}");
+    assert!(m.rotation.is_some_and(|r| r < 0.1) && m.contacts_final.is_some_and(|n| n >= 2), "{m:?}");
+}
+
+/// The box world with the fingers' contacts replaced by `contacts` from protocol step `from` on
+/// (`substeps` engine steps each): a loss of grip exactly when and as a test wants it.
+struct LosesGrip {
+    inner: Box<dyn Engine>,
+    engine_steps: usize,
+    from: usize,
+    contacts: [u32; 2],
+}
+
+impl Engine for LosesGrip {
+    fn layout(&self) -> &Layout {
+        self.inner.layout()
+    }
+    fn reset(&mut self, hand: &Pose) {
+        self.engine_steps = 0;
+        self.inner.reset(hand)
+    }
+    fn command(&mut self, command: &Command) {
+        self.inner.command(command)
+    }
+    fn step(&mut self) {
+        self.engine_steps += 1;
+        self.inner.step()
+    }
+    fn hand_pose(&self) -> Pose {
+        self.inner.hand_pose()
+    }
+    fn object_frame(&self) -> Pose {
+        self.inner.object_frame()
+    }
+    fn object_com(&self) -> Point3<f64> {
+        self.inner.object_com()
+    }
+    fn fingers(&self) -> [FingerState; 2] {
+        self.inner.fingers()
+    }
+    fn hand_body_poses(&self) -> Vec<Pose> {
+        self.inner.hand_body_poses()
+    }
+    fn contacts(&self) -> Vec<HandContact> {
+        self.inner.contacts()
+    }
+    fn finger_contacts(&self) -> [u32; 2] {
+        if self.engine_steps >= self.from { self.contacts } else { self.inner.finger_contacts() }
+    }
+    fn max_penetration(&self) -> f64 {
+        self.inner.max_penetration()
+    }
+    fn instability(&self) -> Option<String> {
+        self.inner.instability()
+    }
+}
+
+/// [close, hold] on the box with contact checked after each stage, the fingers reporting
+/// `contacts` from 0.1 s into the hold on: the failure's stage and reason.
+fn losing_grip(contacts: [u32; 2]) -> (FailedAt, String) {
+    let mut protocol = protocol_of("full", vec![Stage::Hold { duration: 0.3 }]);
+    protocol.check_contact_each_stage = true;
+    let mut baseline = run_stages("full", vec![Stage::Hold { duration: 0.3 }], 0);
+    let close_steps = std::mem::take(&mut baseline.frames).len();
+    let from = (close_steps + steps_of(0.1, &protocol)) * protocol.physics.substeps as usize;
+    let inner = box_world(HALF, MASS, &protocol);
+    let tcp = inner.layout().tcp.z;
+    let mut engine = LosesGrip { inner, engine_steps: 0, from, contacts };
+    let (outcome, _) = run_trial_traced(&mut engine, &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    let failure = outcome.failure.unwrap_or_else(|| panic!("the trial fails once the grip is lost"));
+    (failure.at, failure.reason)
+}
+
+#[test]
+fn a_grip_lost_during_a_stage_fails_that_stage_with_what_was_lost() {
+    let hold = FailedAt::Stage(StageId { phase: Phase::Trial, index: 1 });
+    assert_eq!(losing_grip([0, 0]), (hold, "the object left the hand".to_string()));
+    assert_eq!(losing_grip([0, 3]), (hold, "the object touches only one finger".to_string()));
+    assert_eq!(losing_grip([2, 0]), (hold, "the object touches only one finger".to_string()));
+}
+
+#[test]
+fn a_box_held_off_its_centre_turns_in_the_hand() {
+    // Held 25 mm from its centre of mass, a 3 kg box's weight turns it about the fingers' axis
+    // (measured: 0.088 rad in 0.2 s): the rule's rotation limit fails it while its centre has
+    // moved far less than the distance limit.
+    let mut protocol = protocol_of("full", vec![Stage::GravityOn { g: 9.81 }, Stage::Hold { duration: 0.2 }]);
+    protocol.success = SuccessRule::HeldInHand { max_displacement: 0.1, max_rotation: Some(0.05) };
+    let mut engine = box_world(HALF, 3.0, &protocol);
+    let tcp = engine.layout().tcp.z;
+    let (outcome, _) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::new(0.0, 0.025, 0.0)), 7, 1_000_000, 1);
+    let failure = outcome.failure.clone().unwrap_or_else(|| panic!("the box turns: {outcome:?}"));
+    assert_eq!(failure.at, FailedAt::Slipped, "{}", failure.reason);
+    let m = &outcome.measurements;
+    assert!(m.rotation.is_some_and(|r| r >= 0.05) && m.displacement.is_some_and(|d| d < 0.1), "{m:?}");
+}
+
+#[test]
+fn close_moves_each_finger_at_the_drives_speed() {
+    // `full`'s force-limited position drive moves each finger's target at `speed` from the
+    // moment the close begins, here after a 0.1 s hold; the 4 cm box is 2 cm from each open pad.
+    let close = Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 };
+    let protocol = protocol_with("full", vec![Stage::Hold { duration: 0.1 }, close, Stage::Hold { duration: 0.01 }]);
+    let FingerDrive::ForceLimitedPosition { speed, .. } = protocol.physics.finger_drive else { panic!("full's drive") };
+    let mut engine = box_world(HALF, MASS, &protocol);
+    let tcp = engine.layout().tcp.z;
+    let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    assert!(outcome.failure.is_none(), "{outcome:?}");
+    let closing: Vec<&Frame> = frames.iter().filter(|f| f.running == Running::Stage(StageId { phase: Phase::Trial, index: 1 })).collect();
+    let travel = finger_opening(closing[0]) - finger_opening(closing[steps_of(0.1, &protocol)]);
+    assert!((travel - 2.0 * speed * 0.1).abs() < 0.004, "the fingers closed {travel} m in 0.1 s at {speed} m/s each");
+    // The close ends once the fingers have been still for its 0.04 s, not at its 0.8 s limit.
+    assert!(closing.len() < steps_of(0.5, &protocol), "the close ran {} steps", closing.len());
+}
+
+#[test]
+fn the_step_budget_stops_a_trial_after_its_last_step() {
+    let protocol = protocol_of("full", vec![Stage::HoldUntil { step: 1500 }]);
+    let ends = |budget: u64| {
+        let mut engine = box_world(HALF, MASS, &protocol);
+        let tcp = engine.layout().tcp.z;
+        run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, budget, 1).0.failure
+    };
+    assert_eq!(ends(1500), None, "1500 steps fit a budget of 1500");
+    let over = ends(1499).expect("1500 steps exceed a budget of 1499");
+    assert_eq!((over.at, over.reason.as_str()), (FailedAt::SimError, "step budget of 1499 steps exceeded"));
 }
