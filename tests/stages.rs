@@ -197,6 +197,10 @@ fn oscillations_move_the_hand_by_their_amplitude() {
         assert_eq!(frames.len(), 2 * period_steps, "k = {k}");
         let travel = hand_travel(&frames);
         assert!(travel > 0.007 * k && travel < 0.022 * k, "moved {travel} m for a {} mm oscillation", 10.0 * k);
+        // A quarter period in, the hand is out along +axis.
+        let quarter = (std::f64::consts::FRAC_PI_2 * 0.05 * k / protocol.physics.control_dt()).round() as usize - 1;
+        let out = frames[quarter].hand.translation.x - frames[0].hand.translation.x;
+        assert!(out > 0.007 * k, "{out} m along the axis a quarter period in");
     }
 }
 
@@ -219,7 +223,7 @@ fn random_rotations_turn_the_hand_each_episode() {
 
 #[test]
 fn random_rotate_translate_moves_the_hand_by_its_distance() {
-    let episodes = Stage::RandomRotateTranslate {
+    let mut episodes = Stage::RandomRotateTranslate {
         name: "rotate_translate".into(),
         count: 2,
         move_time: 0.2,
@@ -228,10 +232,25 @@ fn random_rotate_translate_moves_the_hand_by_its_distance() {
         pivot: Pivot::Tcp,
         drift: false,
     };
-    let Run { frames, protocol, .. } = run(episodes);
-    assert_eq!(frames.len(), 2 * (steps_of(0.2, &protocol) + steps_of(0.1, &protocol)));
-    let tcp_travel = frames.iter().map(|f| (f.object.translation.vector - frames[0].object.translation.vector).norm()).fold(0.0, f64::max);
-    assert!(tcp_travel > 0.02 && tcp_travel < 0.05, "the held box moved {tcp_travel} m for 30 mm moves");
+    // The distance is per unit of k: k = 2 doubles it.
+    for k in [1.0, 2.0] {
+        let mut protocol = protocol_of("full", vec![episodes.clone()]);
+        protocol.perturbation_scale = (k != 1.0).then_some([k, k]);
+        let Run { frames, protocol, .. } = run_protocol(protocol, 1);
+        assert_eq!(frames.len(), 2 * (steps_of(0.2, &protocol) + steps_of(0.1, &protocol)));
+        let tcp_travel = frames.iter().map(|f| (f.object.translation.vector - frames[0].object.translation.vector).norm()).fold(0.0, f64::max);
+        assert!(tcp_travel > 0.02 * k && tcp_travel < 0.05 * k, "the held box moved {tcp_travel} m for {} mm moves", 30.0 * k);
+    }
+    // With the published drift, each episode chases a target one shift ahead of the hand for
+    // its move and hold times together.
+    let Stage::RandomRotateTranslate { drift, .. } = &mut episodes else { unreachable!() };
+    *drift = true;
+    let protocol = protocol_of("full", vec![episodes]);
+    let mut engine = box_world(HALF, MASS, &protocol);
+    let tcp = engine.layout().tcp.z;
+    let (_, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    let drifting = frames.iter().filter(|f| f.running == Running::Stage(StageId { phase: Phase::Trial, index: 1 })).count();
+    assert_eq!(drifting, 2 * steps_of(0.3, &protocol));
 }
 
 #[test]
