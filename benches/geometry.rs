@@ -5,7 +5,8 @@
 //! so that mass and decomposition take the winding-number path that open meshes take. Prints per mesh and size the seconds of reading
 //! the file (a binary STL written beforehand), the mass by winding number, the mass by signed
 //! tetrahedra (of the closed mesh), the plane cuts (`cuts`, one thread) and their surface error,
-//! then each stage's growth exponent: the slope of log time on log triangles.
+//! with the parts' count and excess (p95 and max, mm, against the mesh as read), then each
+//! stage's growth exponent: the slope of log time on log triangles.
 //!
 //! The meshes: the dev set's mug 10f6 and bottle 20b7 (../shared/acronym or $MJGRASP_ACRONYM) and
 //! any files listed in $MJGRASP_BENCH_MESHES (colon-separated, metres; e.g. GraspGen's
@@ -32,7 +33,7 @@ fn main() {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a one-thread pool");
     let scratch = std::env::temp_dir().join(format!("mjgrasp-geometry-bench-{}", std::process::id()));
     std::fs::create_dir_all(&scratch).expect("scratch folder");
-    println!("{:<24} {:>9} {:>9} {}", "mesh", "triangles", "open", STAGES.map(|s| format!("{s:>17}")).join(""));
+    println!("{:<24} {:>9} {:>9} {}  parts; excess p95 / max mm", "mesh", "triangles", "open", STAGES.map(|s| format!("{s:>17}")).join(""));
     for (name, path, scale) in meshes {
         let base = TriMesh::load(&path, scale).unwrap_or_else(|e| panic!("{e:#}"));
         let mut rows = Vec::new();
@@ -41,9 +42,9 @@ fn main() {
             write_stl(&opened(&closed), &file);
             // Measured on the mesh as read back, welded and in single precision as a user's STL.
             let open = TriMesh::load(&file, 1.0).expect("the STL written reads back");
-            let seconds = pool.install(|| measure(&file, &open, &closed));
+            let (seconds, (parts, p95, max)) = pool.install(|| measure(&file, &open, &closed));
             println!(
-                "{:<24} {:>9} {:>9} {}",
+                "{:<24} {:>9} {:>9} {}  {parts}; {p95:.2} / {max:.2}",
                 name,
                 closed.triangles.len(),
                 open.open_edges(),
@@ -56,8 +57,8 @@ fn main() {
     std::fs::remove_dir_all(&scratch).ok();
 }
 
-/// Seconds of each of [`STAGES`] for one size.
-fn measure(file: &Path, open: &TriMesh, closed: &TriMesh) -> [f64; 5] {
+/// Seconds of each of [`STAGES`] for one size, and the parts' count and excess p95 and max, mm.
+fn measure(file: &Path, open: &TriMesh, closed: &TriMesh) -> ([f64; 5], (usize, f64, f64)) {
     let timed = |f: &mut dyn FnMut()| {
         let started = Instant::now();
         f();
@@ -74,10 +75,10 @@ fn measure(file: &Path, open: &TriMesh, closed: &TriMesh) -> [f64; 5] {
     });
     let mut parts = Vec::new();
     let cuts = timed(&mut || parts = cuts::decompose(open, &CutsParams::default()).expect("cuts"));
-    let error = timed(&mut || {
-        surface_error(open, &parts);
-    });
-    [read, winding, tetrahedra, cuts, error]
+    let mut fit = None;
+    let error = timed(&mut || fit = Some(surface_error(open, &parts)));
+    let excess = fit.expect("measured").excess;
+    ([read, winding, tetrahedra, cuts, error], (parts.len(), excess.p95_mm, excess.max_mm))
 }
 
 /// The mesh and its subdivisions up to `max` triangles.
