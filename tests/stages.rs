@@ -39,9 +39,17 @@ fn run_stages(preset: &str, stages: Vec<Stage>, watched: usize) -> Run {
 
 /// `protocol` on the box; the frames of its trial's stage at position `watched`.
 fn run_protocol(protocol: Protocol, watched: usize) -> Run {
-    let mut engine = box_world(HALF, MASS, &protocol);
-    let tcp = engine.layout().tcp.z;
-    let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    let mut tcp = 0.0;
+    let (outcome, frames) = trial_on_box(
+        &protocol,
+        HALF,
+        MASS,
+        |at| {
+            tcp = at;
+            from_above(at, Vector3::zeros())
+        },
+        1_000_000,
+    );
     assert!(outcome.failure.is_none(), "the box stays held: {outcome:?}");
     let id = StageId { phase: Phase::Trial, index: watched };
     let frames = frames.into_iter().filter(|f| f.running == Running::Stage(id)).collect();
@@ -74,6 +82,14 @@ fn box_world(half: [f64; 3], mass: f64, protocol: &Protocol) -> Box<dyn Engine> 
     let mass = MassProperties { mass, com: [0.0; 3], inertia };
     let object = ObjectModel { name: "box", hulls: &hulls, mass: &mass, volume: x * y * z, friction: 1.0, visual_mesh_file: None };
     ObjectWorld::build(&object, protocol, &Gripper::default(), EngineKind::Mujoco).unwrap().instance()
+}
+
+/// `protocol`'s trial on a box of half extents `half` and `mass`, the hand placed by `hand` from
+/// the TCP's distance along its approach axis, within `budget` steps: its outcome and frames.
+fn trial_on_box(protocol: &Protocol, half: [f64; 3], mass: f64, hand: impl FnOnce(f64) -> Pose, budget: u64) -> (TrialOutcome, Vec<Frame>) {
+    let mut engine = box_world(half, mass, protocol);
+    let tcp = engine.layout().tcp.z;
+    run_trial_traced(engine.as_mut(), protocol, &hand(tcp), 7, budget, 1)
 }
 
 /// The hand from above (approaching along −z) with its TCP, `tcp` along its approach axis, at
@@ -246,9 +262,7 @@ fn random_rotate_translate_moves_the_hand_by_its_distance() {
     let Stage::RandomRotateTranslate { drift, .. } = &mut episodes else { unreachable!() };
     *drift = true;
     let protocol = protocol_of("full", vec![episodes]);
-    let mut engine = box_world(HALF, MASS, &protocol);
-    let tcp = engine.layout().tcp.z;
-    let (_, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    let (_, frames) = trial_on_box(&protocol, HALF, MASS, |tcp| from_above(tcp, Vector3::zeros()), 1_000_000);
     let drifting = frames.iter().filter(|f| f.running == Running::Stage(StageId { phase: Phase::Trial, index: 1 })).count();
     assert_eq!(drifting, 2 * steps_of(0.3, &protocol));
 }
@@ -291,9 +305,7 @@ fn hold_until_runs_to_its_step() {
 fn failure_on(half: [f64; 3], mass: f64, offset: Vector3<f64>) -> (FailedAt, String, TrialOutcome) {
     let mut protocol = protocol_of("full", vec![Stage::Hold { duration: 0.05 }]);
     protocol.start_penetration_tolerance = Some(0.002);
-    let mut engine = box_world(half, mass, &protocol);
-    let tcp = engine.layout().tcp.z;
-    let (outcome, _) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, offset), 7, 1_000_000, 1);
+    let (outcome, _) = trial_on_box(&protocol, half, mass, |tcp| from_above(tcp, offset), 1_000_000);
     let failure = outcome.failure.clone().unwrap_or_else(|| panic!("the trial fails: {outcome:?}"));
     (failure.at, failure.reason, outcome)
 }
@@ -333,9 +345,7 @@ fn a_box_sliding_down_the_pads_has_slipped() {
     // The approach is tilted so that a turn measured the wrong way round is no turn by chance.
     let mut protocol = protocol_of("full", vec![Stage::GravityOn { g: 9.81 }, Stage::Hold { duration: 0.05 }]);
     protocol.success = SuccessRule::HeldInHand { max_displacement: 0.005, max_rotation: Some(0.1) };
-    let mut engine = box_world(HALF, 10.0, &protocol);
-    let tcp = engine.layout().tcp.z;
-    let (outcome, _) = run_trial_traced(engine.as_mut(), &protocol, &tilted(tcp, 0.2), 7, 1_000_000, 1);
+    let (outcome, _) = trial_on_box(&protocol, HALF, 10.0, |tcp| tilted(tcp, 0.2), 1_000_000);
     let failure = outcome.failure.clone().unwrap_or_else(|| panic!("the box slips: {outcome:?}"));
     assert_eq!(failure.at, FailedAt::Slipped, "{}", failure.reason);
     assert!(failure.reason.starts_with("the object moved") && failure.reason.ends_with("(limits 5.0 mm and 5.7°)"), "{}", failure.reason);
@@ -428,9 +438,7 @@ fn a_box_held_off_its_centre_turns_in_the_hand() {
     // moved far less than the distance limit.
     let mut protocol = protocol_of("full", vec![Stage::GravityOn { g: 9.81 }, Stage::Hold { duration: 0.2 }]);
     protocol.success = SuccessRule::HeldInHand { max_displacement: 0.1, max_rotation: Some(0.05) };
-    let mut engine = box_world(HALF, 3.0, &protocol);
-    let tcp = engine.layout().tcp.z;
-    let (outcome, _) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::new(0.0, 0.025, 0.0)), 7, 1_000_000, 1);
+    let (outcome, _) = trial_on_box(&protocol, HALF, 3.0, |tcp| from_above(tcp, Vector3::new(0.0, 0.025, 0.0)), 1_000_000);
     let failure = outcome.failure.clone().unwrap_or_else(|| panic!("the box turns: {outcome:?}"));
     assert_eq!(failure.at, FailedAt::Slipped, "{}", failure.reason);
     let m = &outcome.measurements;
@@ -444,9 +452,7 @@ fn close_moves_each_finger_at_the_drives_speed() {
     let close = Stage::Close { max_time: 0.8, settle_speed: 0.002, settle_time: 0.04 };
     let protocol = protocol_with("full", vec![Stage::Hold { duration: 0.1 }, close, Stage::Hold { duration: 0.01 }]);
     let FingerDrive::ForceLimitedPosition { speed, .. } = protocol.physics.finger_drive else { panic!("full's drive") };
-    let mut engine = box_world(HALF, MASS, &protocol);
-    let tcp = engine.layout().tcp.z;
-    let (outcome, frames) = run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    let (outcome, frames) = trial_on_box(&protocol, HALF, MASS, |tcp| from_above(tcp, Vector3::zeros()), 1_000_000);
     assert!(outcome.failure.is_none(), "{outcome:?}");
     let closing: Vec<&Frame> = frames.iter().filter(|f| f.running == Running::Stage(StageId { phase: Phase::Trial, index: 1 })).collect();
     let travel = finger_opening(closing[0]) - finger_opening(closing[steps_of(0.1, &protocol)]);
@@ -458,11 +464,7 @@ fn close_moves_each_finger_at_the_drives_speed() {
 #[test]
 fn the_step_budget_stops_a_trial_after_its_last_step() {
     let protocol = protocol_of("full", vec![Stage::HoldUntil { step: 1500 }]);
-    let ends = |budget: u64| {
-        let mut engine = box_world(HALF, MASS, &protocol);
-        let tcp = engine.layout().tcp.z;
-        run_trial_traced(engine.as_mut(), &protocol, &from_above(tcp, Vector3::zeros()), 7, budget, 1).0.failure
-    };
+    let ends = |budget: u64| trial_on_box(&protocol, HALF, MASS, |tcp| from_above(tcp, Vector3::zeros()), budget).0.failure;
     assert_eq!(ends(1500), None, "1500 steps fit a budget of 1500");
     let over = ends(1499).expect("1500 steps exceed a budget of 1499");
     assert_eq!((over.at, over.reason.as_str()), (FailedAt::SimError, "step budget of 1499 steps exceeded"));

@@ -207,3 +207,70 @@ fn random_axis(rng: &mut impl Rng) -> Vector3<f64> {
     let r = (1.0 - z * z).sqrt();
     Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+
+    #[test]
+    fn a_duration_is_the_nearest_whole_number_of_control_steps() {
+        assert_eq!(steps_in(0.1, 0.002), 50);
+        assert_eq!(steps_in(0.1009, 0.002), 50);
+        assert_eq!(steps_in(0.1011, 0.002), 51);
+        assert_eq!(steps_in(0.0, 0.002), 0);
+    }
+
+    #[test]
+    fn minimum_jerk_starts_and_ends_at_rest_and_passes_half_way_at_half_time() {
+        assert_eq!(min_jerk(0.0), 0.0);
+        assert_eq!(min_jerk(1.0), 1.0);
+        assert!((min_jerk(0.5) - 0.5).abs() < 1e-15);
+        // 10τ³ − 15τ⁴ + 6τ⁵ at τ = 0.25: 0.15625 − 0.05859375 + 0.005859375.
+        assert!((min_jerk(0.25) - 0.103515625).abs() < 1e-15, "{}", min_jerk(0.25));
+        let h = 1e-4;
+        for end in [0.0, 1.0 - h] {
+            let speed = (min_jerk(end + h) - min_jerk(end)) / h;
+            assert!(speed.abs() < 1e-6, "speed {speed} at {end}");
+        }
+        // The peak speed, 15/8 of the mean, at half time.
+        let speed = (min_jerk(0.5 + h / 2.0) - min_jerk(0.5 - h / 2.0)) / h;
+        assert!((speed - 1.875).abs() < 1e-6, "{speed}");
+    }
+
+    #[test]
+    fn random_rotations_are_uniform_on_so3() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let draws = 20_000;
+        let (mut mean, mut angle) = (nalgebra::Matrix3::zeros(), 0.0);
+        for _ in 0..draws {
+            let rotation = random_rotation(&mut rng);
+            assert!((rotation.quaternion().norm() - 1.0).abs() < 1e-12);
+            mean += rotation.to_rotation_matrix().into_inner() / draws as f64;
+            angle += rotation.angle() / draws as f64;
+        }
+        // Uniform on SO(3): every entry of the mean matrix is 0, and the angle's density is
+        // (1 − cos θ)/π on [0, π], whose mean is π/2 + 2/π.
+        assert!(mean.amax() < 0.02, "{mean}");
+        let expected = std::f64::consts::FRAC_PI_2 + 2.0 / std::f64::consts::PI;
+        assert!((angle - expected).abs() < 0.01, "mean angle {angle} against {expected}");
+    }
+
+    #[test]
+    fn random_axes_are_uniform_on_the_sphere() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let draws = 20_000;
+        let (mut mean, mut spread) = (Vector3::zeros(), Vector3::zeros());
+        for _ in 0..draws {
+            let axis = random_axis(&mut rng);
+            assert!((axis.norm() - 1.0).abs() < 1e-12);
+            mean += axis / draws as f64;
+            spread += axis.component_mul(&axis) / draws as f64;
+        }
+        // Each coordinate has mean 0 and mean square 1/3.
+        assert!(mean.amax() < 0.02, "{mean}");
+        assert!(spread.iter().all(|s| (s - 1.0 / 3.0).abs() < 0.01), "{spread}");
+    }
+}
