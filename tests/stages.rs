@@ -3,10 +3,11 @@
 //! stage that returned at once, or ran without its motion, fails here (the batch tests cannot
 //! see it: a later `hold_until` makes up the steps, and robust ≤ success holds either way).
 
-use mjgrasp::engine::{Command, Engine, EngineKind, FingerState, HandContact, Layout, ObjectWorld};
+use mjgrasp::engine::{Command, Engine, EngineKind, FingerState, HandContact, HandPart, Layout, ObjectWorld};
 use mjgrasp::geometry::decomposition::Decomposition;
 use mjgrasp::geometry::mass::MassProperties;
 use mjgrasp::geometry::pose::Pose;
+use mjgrasp::metrics::quality::{ContactSource, QualityParams};
 use mjgrasp::protocol::physics::FingerDrive;
 use mjgrasp::protocol::{AxisFrame, Centre, FailedAt, Phase, Pivot, Protocol, Running, Stage, StageId, SuccessRule};
 use mjgrasp::scene::ObjectModel;
@@ -354,16 +355,30 @@ fn a_box_sliding_down_the_pads_has_slipped() {
     assert!(m.rotation.is_some_and(|r| r < 0.1) && m.contacts_final.is_some_and(|n| n >= 2), "{m:?}");
 }
 
-/// The box world with the fingers' contacts replaced by `contacts` from protocol step `from` on
-/// (`substeps` engine steps each): a loss of grip exactly when and as a test wants it.
-struct LosesGrip {
+/// The box world showing what a test wants from engine step `from` on (`substeps` a protocol
+/// step): the fingers' contact counts replaced by `contacts` where given, their openings by
+/// `openings`, and `palm` among the contacts — a loss of grip or a touch exactly when and as
+/// the test wants it.
+struct Scripted {
     inner: Box<dyn Engine>,
     engine_steps: usize,
     from: usize,
-    contacts: [u32; 2],
+    contacts: Option<[u32; 2]>,
+    openings: Option<[f64; 2]>,
+    palm: Option<HandContact>,
 }
 
-impl Engine for LosesGrip {
+impl Scripted {
+    fn new(inner: Box<dyn Engine>, from: usize) -> Scripted {
+        Scripted { inner, engine_steps: 0, from, contacts: None, openings: None, palm: None }
+    }
+
+    fn scripted(&self) -> bool {
+        self.engine_steps >= self.from
+    }
+}
+
+impl Engine for Scripted {
     fn layout(&self) -> &Layout {
         self.inner.layout()
     }
@@ -388,16 +403,23 @@ impl Engine for LosesGrip {
         self.inner.object_com()
     }
     fn fingers(&self) -> [FingerState; 2] {
-        self.inner.fingers()
+        match self.openings {
+            Some(openings) if self.scripted() => openings.map(|opening| FingerState { opening, speed: 0.0 }),
+            _ => self.inner.fingers(),
+        }
     }
     fn hand_body_poses(&self) -> Vec<Pose> {
         self.inner.hand_body_poses()
     }
     fn contacts(&self) -> Vec<HandContact> {
-        self.inner.contacts()
+        let palm = self.palm.filter(|_| self.scripted());
+        self.inner.contacts().into_iter().chain(palm).collect()
     }
     fn finger_contacts(&self) -> [u32; 2] {
-        if self.engine_steps >= self.from { self.contacts } else { self.inner.finger_contacts() }
+        match self.contacts {
+            Some(contacts) if self.scripted() => contacts,
+            _ => self.inner.finger_contacts(),
+        }
     }
     fn max_penetration(&self) -> f64 {
         self.inner.max_penetration()
@@ -407,9 +429,10 @@ impl Engine for LosesGrip {
     }
 }
 
-/// [close, hold] on the box with contact checked after each stage, the fingers reporting
-/// `contacts` from 0.1 s into the hold on: the failure's stage and reason.
-fn losing_grip(contacts: [u32; 2]) -> (FailedAt, String) {
+/// How [close, hold 0.3 s] on the box with contact checked after each stage fails when the
+/// fingers report `contacts` (and `openings`, where given) from 0.1 s into the hold on: the
+/// failure's stage and reason, and whether the trial stopped before the hold's end.
+fn losing_grip(contacts: [u32; 2], openings: Option<[f64; 2]>) -> (FailedAt, String, bool) {
     let mut protocol = protocol_of("full", vec![Stage::Hold { duration: 0.3 }]);
     protocol.check_contact_each_stage = true;
     let mut baseline = run_stages("full", vec![Stage::Hold { duration: 0.3 }], 0);
@@ -417,18 +440,45 @@ fn losing_grip(contacts: [u32; 2]) -> (FailedAt, String) {
     let from = (close_steps + steps_of(0.1, &protocol)) * protocol.physics.substeps as usize;
     let inner = box_world(HALF, MASS, &protocol);
     let tcp = inner.layout().tcp.z;
-    let mut engine = LosesGrip { inner, engine_steps: 0, from, contacts };
+    let mut engine = Scripted { contacts: Some(contacts), openings, ..Scripted::new(inner, from) };
     let (outcome, _) = run_trial_traced(&mut engine, &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+    let hold_end = (close_steps + steps_of(0.3, &protocol)) as u64;
+    assert!(outcome.steps <= hold_end, "{} steps, the hold ends at {hold_end}", outcome.steps);
     let failure = outcome.failure.unwrap_or_else(|| panic!("the trial fails once the grip is lost"));
-    (failure.at, failure.reason)
+    (failure.at, failure.reason, outcome.steps < hold_end)
 }
 
 #[test]
 fn a_grip_lost_during_a_stage_fails_that_stage_with_what_was_lost() {
+    // With the fingers still apart, the loss is found at the stage's end.
     let hold = FailedAt::Stage(StageId { phase: Phase::Trial, index: 1 });
-    assert_eq!(losing_grip([0, 0]), (hold, "the object left the hand".to_string()));
-    assert_eq!(losing_grip([0, 3]), (hold, "the object touches only one finger".to_string()));
-    assert_eq!(losing_grip([2, 0]), (hold, "the object touches only one finger".to_string()));
+    let (left, one_finger) = ("the object left the hand".to_string(), "the object touches only one finger".to_string());
+    assert_eq!(losing_grip([0, 0], None), (hold, left.clone(), false));
+    assert_eq!(losing_grip([0, 3], None), (hold, one_finger.clone(), false));
+    assert_eq!(losing_grip([2, 0], None), (hold, one_finger, false));
+    // Fingers shut on nothing stop the stage at once; 1 mm apart (the bound) is not shut.
+    assert_eq!(losing_grip([0, 0], Some([0.0003, 0.0003])), (hold, left.clone(), true));
+    assert_eq!(losing_grip([0, 0], Some([0.0005, 0.0005])), (hold, left, false));
+}
+
+#[test]
+fn the_analytics_take_the_contacts_of_the_hand_parts_they_name() {
+    // A palm contact on the middle of the box's top: `fingers` leaves it out, `hand` counts it
+    // (2 cm from the pads' faces, its normal across theirs: no pad contact merges with it).
+    let contacts_seen = |source: ContactSource| {
+        let mut protocol = protocol_of("full", vec![Stage::Hold { duration: 0.05 }]);
+        protocol.quality = Protocol::preset("full").unwrap().quality.map(|quality| QualityParams { contacts: source, ..quality });
+        let inner = box_world(HALF, MASS, &protocol);
+        let tcp = inner.layout().tcp.z;
+        let palm =
+            HandContact { part: HandPart::Palm, position: Point3::new(0.0, 0.0, HALF[2]), normal: -Vector3::z(), normal_force: 1.0, friction: [1.0, 0.0] };
+        let mut engine = Scripted { palm: Some(palm), ..Scripted::new(inner, 0) };
+        let (outcome, _) = run_trial_traced(&mut engine, &protocol, &from_above(tcp, Vector3::zeros()), 7, 1_000_000, 1);
+        assert!(outcome.failure.is_none(), "{outcome:?}");
+        outcome.quality.expect("analysed").contacts
+    };
+    let (fingers, hand) = (contacts_seen(ContactSource::Fingers), contacts_seen(ContactSource::Hand));
+    assert!(fingers >= 2 && hand == fingers + 1, "{fingers} finger contacts, {hand} of the hand");
 }
 
 #[test]
