@@ -140,6 +140,10 @@ fn hold_lasts_its_duration_and_keeps_the_hand_still() {
     let Run { frames, protocol, outcome, .. } = run(Stage::Hold { duration: 0.2 });
     assert_eq!(frames.len(), steps_of(0.2, &protocol));
     assert!(hand_travel(&frames) < 1e-3, "{}", hand_travel(&frames));
+    // Frames are stamped with the trial's time, one control step apart, the last at its end.
+    let dt = protocol.physics.control_dt();
+    assert!(frames.windows(2).all(|w| (w[1].time - w[0].time - dt).abs() < 1e-12), "{dt} s apart");
+    assert!((frames.last().unwrap().time - outcome.steps as f64 * dt).abs() < 1e-12);
     // The final measurements: the box stayed where the close put it, in both fingers.
     let m = &outcome.measurements;
     assert!(m.displacement.is_some_and(|d| (0.0..1e-3).contains(&d)), "{m:?}");
