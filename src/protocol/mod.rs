@@ -589,3 +589,25 @@ fn thesis() -> Protocol {
         ..se3dif()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_force_limited_drive_refuses_only_the_stages_that_set_another_force() {
+        let full = Protocol::preset("full").unwrap();
+        assert!(matches!(full.physics.finger_drive, FingerDrive::ForceLimitedPosition { .. }));
+        let cap = full.grip_force;
+        let with = |stage: Stage| {
+            let mut protocol = full.clone();
+            protocol.stages.push(stage);
+            protocol.check()
+        };
+        assert_eq!(with(Stage::Squeeze { steps: 10, force: cap }), Ok(()), "the grip force itself is what the drive gives");
+        assert!(with(Stage::Squeeze { steps: 10, force: cap + 1.0 }).unwrap_err().contains(&format!("sets {} N", cap + 1.0)));
+        assert_eq!(with(Stage::RampForce { steps: 10, increment: 0.0 }), Ok(()), "a ramp of nothing changes no force");
+        let refused = with(Stage::RampForce { steps: 10, increment: 0.5 }).unwrap_err();
+        assert!(refused.contains("raises the force by 0.5 N a step but finger drive `force_limited_position` caps"), "{refused}");
+    }
+}
